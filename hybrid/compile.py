@@ -1,0 +1,248 @@
+"""Compile a :class:`~hybrid.model.HybridAutomaton` into vectorised numpy functions.
+
+Every compiled function works on a *batch* in component-major layout, so that each
+variable is one contiguous row:
+
+* ``t``: shape (n,) times,
+* ``X``: shape (d, n) continuous states (row i is ``automaton.state[i]``),
+* ``R``: shape (m, n) registers,
+* ``P``: shape (k, n) parameters (one column per run, so a Monte-Carlo campaign can
+  draw parameters per run).
+
+Functions are generated as Python source from sympy (common subexpressions shared
+via :func:`sympy.cse`) and compiled once; the source is the toolkit's own printout of
+already-validated sympy trees, never text from a file.
+"""
+from __future__ import annotations
+
+__all__ = ["CompiledAutomaton", "compile_automaton", "NUMPY_NAMESPACE"]
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+import sympy
+from sympy.printing.numpy import NumPyPrinter
+
+from . import expr as _expr
+from .model import TIME, HybridAutomaton, symbol
+
+NUMPY_NAMESPACE: dict[str, object] = {"numpy": np, "functools": functools, "math": math}
+
+BatchFunction = Callable[..., np.ndarray]
+
+
+def _printer() -> NumPyPrinter:
+    return NumPyPrinter({"fully_qualified_modules": True, "inline": True,
+                         "allow_unknown_functions": True})
+
+
+def _namespace() -> dict[str, object]:
+    return {**NUMPY_NAMESPACE, **_expr.NUMPY_FUNCTIONS}
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Which row of which argument holds each name."""
+
+    state: tuple[str, ...]
+    registers: tuple[str, ...]
+    parameters: tuple[str, ...]
+
+    def unpack_lines(self, used: set[str]) -> list[str]:
+        lines = []
+        for array, names in (("X", self.state), ("R", self.registers),
+                             ("P", self.parameters)):
+            for i, name in enumerate(names):
+                if name in used:
+                    lines.append(f"    {_py(name)} = {array}[{i}]")
+        return lines
+
+
+def _py(name: str) -> str:
+    # Names from files are identifiers without a leading double underscore; the
+    # prefix keeps them clear of the generated code's own names.
+    return f"v_{name}"
+
+
+def _rename(exprs: Sequence[sympy.Basic]) -> tuple[list[sympy.Basic], set[str]]:
+    used: set[str] = set()
+    for e in exprs:
+        used |= {s.name for s in e.free_symbols}
+    mapping = {symbol(n): sympy.Symbol(_py(n), real=True) for n in used}
+    return [e.xreplace(mapping) for e in exprs], used
+
+
+def generate_source(name: str, exprs: Sequence[sympy.Basic], layout: _Layout,
+                    kind: str) -> str:
+    """Python source of a batch function evaluating ``exprs``.
+
+    ``kind`` is ``"rows"`` (returns an array of shape (len(exprs), n)), ``"value"``
+    (one expression, returns shape (n,)) or ``"bool"`` (one condition, shape (n,)).
+    """
+    renamed, used = _rename(exprs)
+    replacements, reduced = sympy.cse(renamed, symbols=sympy.numbered_symbols("c_"),
+                                      optimizations=None, order="none")
+    p = _printer()
+    lines = [f"def {name}(t, X, R, P):", "    n = t.shape[0]"]
+    if "t" in used:
+        lines.append(f"    {_py('t')} = t")
+    lines += layout.unpack_lines(used)
+    for sym, sub in replacements:
+        lines.append(f"    {sym} = {p.doprint(sub)}")
+    if kind == "rows":
+        lines.append(f"    out = numpy.empty(({len(reduced)}, n))")
+        for i, e in enumerate(reduced):
+            lines.append(f"    out[{i}] = {p.doprint(e)}")
+        lines.append("    return out")
+    else:
+        dtype = "bool" if kind == "bool" else "float"
+        lines.append(f"    return numpy.broadcast_to(numpy.asarray({p.doprint(reduced[0])},"
+                     f" dtype={dtype}), (n,))")
+    return "\n".join(lines) + "\n"
+
+
+def _compile(name: str, exprs: Sequence[sympy.Basic], layout: _Layout,
+             kind: str) -> BatchFunction:
+    source = generate_source(name, exprs, layout, kind)
+    namespace = _namespace()
+    code = compile(source, f"<hybrid.compile {name}>", "exec")
+    exec(code, namespace)  # noqa: S102 - our own printout of a validated sympy tree
+    fn = namespace[name]
+    fn.source = source  # type: ignore[attr-defined]
+    return fn
+
+
+@dataclass(frozen=True)
+class CompiledAutomaton:
+    """Numeric functions of an automaton, over batches (see module docstring).
+
+    Attributes
+    ----------
+    flows : per mode, ``f(t, X, R, P) -> (d, n)``.
+    guards : per transition, ``g(t, X, R, P) -> (n,)``; the condition holds iff g <= 0
+        (< 0 when strict).
+    guard_rates : per transition, ``dg/dt`` along the *source* mode's flow, (n,).
+    provided : per transition, ``(t, X, R, P) -> bool (n,)`` or None.
+    resets : per transition, ``(t, X, R, P) -> (d + m, n)``: new state and registers.
+    invariants : per mode, ``(t, X, R, P) -> bool (n,)`` or None.
+    lyapunov : per mode, ``(t, X, R, P) -> (n,)`` or None.
+    initial_state : ``(P) -> (d, n)``; initial_registers : ``(X, P) -> (m, n)``.
+    """
+
+    automaton: HybridAutomaton
+    flows: tuple[BatchFunction, ...]
+    guards: tuple[BatchFunction, ...]
+    guard_rates: tuple[BatchFunction, ...]
+    strict: tuple[bool, ...]
+    provided: tuple[BatchFunction | None, ...]
+    resets: tuple[BatchFunction, ...]
+    invariants: tuple[BatchFunction | None, ...]
+    lyapunov: tuple[BatchFunction | None, ...]
+    initial_state_fn: BatchFunction
+    initial_registers_fn: BatchFunction
+    parameter_fn: BatchFunction
+    transitions_from: tuple[tuple[int, ...], ...]
+    targets: tuple[int, ...]
+    sources: tuple[int, ...]
+
+    @property
+    def dim(self) -> int:
+        return len(self.automaton.state)
+
+    @property
+    def n_registers(self) -> int:
+        return len(self.automaton.registers)
+
+    @property
+    def n_parameters(self) -> int:
+        return len(self.automaton.parameters)
+
+    def parameter_matrix(self, n: int, overrides: dict[str, np.ndarray] | None = None
+                         ) -> np.ndarray:
+        """Parameters of ``n`` runs, shape (k, n).
+
+        ``overrides`` maps parameter names to arrays of shape (n,) (e.g. scenario
+        draws); parameters derived from them are recomputed per run.
+        """
+        a = self.automaton
+        base = np.array(a.parameter_values, dtype=float).reshape(-1, 1)
+        P = np.repeat(base, n, axis=1) if n else np.zeros((len(a.parameters), 0))
+        if not overrides:
+            return P
+        for i, name in enumerate(a.parameter_names):
+            if name in overrides:
+                P[i] = np.broadcast_to(np.asarray(overrides[name], float), (n,))
+            else:
+                # Re-derive in file order so derived parameters follow the draws.
+                P[i] = self.parameter_fn(np.zeros(n), np.zeros((0, n)), np.zeros((0, n)),
+                                         P)[i]
+        return P
+
+    def initial_state(self, P: np.ndarray) -> np.ndarray:
+        n = P.shape[1]
+        return self.initial_state_fn(np.zeros(n), np.zeros((self.dim, n)),
+                                     np.zeros((self.n_registers, n)), P)
+
+    def initial_registers(self, X: np.ndarray, P: np.ndarray) -> np.ndarray:
+        n = P.shape[1]
+        return self.initial_registers_fn(np.zeros(n), X, np.zeros((self.n_registers, n)),
+                                         P)
+
+
+def compile_automaton(automaton: HybridAutomaton) -> CompiledAutomaton:
+    """Compile every expression of ``automaton`` once (lets expanded).
+
+    Parameters
+    ----------
+    automaton : HybridAutomaton
+
+    Returns
+    -------
+    CompiledAutomaton
+    """
+    a = automaton
+    layout = _Layout(a.state, a.registers, a.parameter_names)
+    ex = a.expand
+    state_syms = [symbol(s) for s in a.state]
+    mode_index = {m.name: k for k, m in enumerate(a.modes)}
+    flows_expanded = [[ex(f) for f in m.flow] for m in a.modes]
+
+    flows = tuple(_compile(f"flow_{k}", fl, layout, "rows")
+                  for k, fl in enumerate(flows_expanded))
+    guards, rates, provided, resets = [], [], [], []
+    for k, tr in enumerate(a.transitions):
+        g = ex(tr.guard.function)
+        guards.append(_compile(f"guard_{k}", [g], layout, "value"))
+        f = flows_expanded[mode_index[tr.source]]
+        rate = sympy.diff(g, TIME) + sum(sympy.diff(g, s) * fi
+                                         for s, fi in zip(state_syms, f))
+        rates.append(_compile(f"guard_rate_{k}", [rate], layout, "value"))
+        provided.append(None if tr.provided is None else
+                        _compile(f"provided_{k}", [ex(tr.provided)], layout, "bool"))
+        assigned = dict(tr.reset)
+        new = [ex(assigned.get(n, symbol(n))) for n in (*a.state, *a.registers)]
+        resets.append(_compile(f"reset_{k}", new, layout, "rows"))
+    invariants = tuple(None if m.invariant is None else
+                       _compile(f"invariant_{k}", [ex(m.invariant)], layout, "bool")
+                       for k, m in enumerate(a.modes))
+    lyap = tuple(None if m.lyapunov is None else
+                 _compile(f"lyapunov_{k}", [ex(m.lyapunov)], layout, "value")
+                 for k, m in enumerate(a.modes))
+    init_state = _compile("initial_state", list(a.initial.state), layout, "rows")
+    init_regs = [ex(e) for e in a.initial.registers] if a.registers else []
+    # Initial registers may use lets of the initial state: expanded above.
+    init_registers = _compile("initial_registers", init_regs, layout, "rows")
+    params = _compile("parameters", [e for _, e in a.parameters], layout, "rows")
+    return CompiledAutomaton(
+        automaton=a, flows=flows, guards=tuple(guards), guard_rates=tuple(rates),
+        strict=tuple(tr.guard.strict for tr in a.transitions),
+        provided=tuple(provided), resets=tuple(resets), invariants=invariants,
+        lyapunov=lyap, initial_state_fn=init_state, initial_registers_fn=init_registers,
+        parameter_fn=params,
+        transitions_from=tuple(a.transitions_from(m.name) for m in a.modes),
+        targets=tuple(mode_index[tr.target] for tr in a.transitions),
+        sources=tuple(mode_index[tr.source] for tr in a.transitions),
+    )

@@ -1,0 +1,195 @@
+"""Zero-crossing detection and location on the dense output of a step.
+
+A guard function g fires where it goes from ``g > 0`` to ``g <= 0`` (``g < 0`` when
+strict).  Within one step g is sampled at fractions ``SAMPLES`` of the step together
+with its time derivative; a sub-interval brackets a crossing when g changes sign in
+it, and also when g stays positive at both ends but has a local minimum inside
+(dg/dt < 0 then > 0): the minimum is then searched, so that a guard crossed twice
+inside one step is not missed.
+
+All functions are vectorised over the events being processed: every argument's
+last axis has length n (one entry per (trajectory, transition) pair).
+"""
+from __future__ import annotations
+
+__all__ = ["SAMPLES", "fired", "first_crossing", "locate_crossing", "minimize_on",
+           "locate_change"]
+
+from typing import Callable
+
+import numpy as np
+
+#: Fractions of a step where guards and invariants are sampled (0 is the step start).
+SAMPLES = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+#: Iterations of the golden-section search for a dip between two samples.
+DIP_ITERATIONS = 40
+#: Bound on root-finding iterations (Illinois with bisection safeguard).
+MAX_ROOT_ITERATIONS = 200
+_GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
+
+ThetaFunction = Callable[[np.ndarray], np.ndarray]
+
+
+def fired(g: np.ndarray, strict: np.ndarray | bool) -> np.ndarray:
+    """Whether the condition of a guard holds: g <= 0, or g < 0 when strict."""
+    return np.where(strict, g < 0, g <= 0)
+
+
+def first_crossing(g: np.ndarray, rate: np.ndarray, strict: np.ndarray,
+                   fun_for: Callable[[np.ndarray], ThetaFunction], tol: np.ndarray
+                   ) -> np.ndarray:
+    """Step fraction of the first crossing of a guard inside a step.
+
+    Sub-intervals between samples are examined in time order.  A sub-interval holds
+    a crossing when g goes from > 0 to holding across it; when g is positive at both
+    ends but dips (dg/dt < 0 then > 0), or holds at both ends but peaks above zero
+    (dg/dt > 0 then < 0), the extremum is searched first, so that two crossings
+    inside one sub-interval are not missed.
+
+    Parameters
+    ----------
+    g, rate : (s, n)
+        Guard values and their time derivatives at ``SAMPLES``.
+    strict : (n,) bool
+    fun_for : callable
+        ``fun_for(sel)`` returns theta (len(sel),) -> g (len(sel),) for the events
+        ``sel`` (indices into n), evaluated on the dense output.
+    tol : (n,)
+        Location tolerance in step fractions.
+
+    Returns
+    -------
+    theta : (n,) fraction of the step just after the first crossing; inf where none.
+    """
+    n = g.shape[1]
+    theta = np.full(n, np.inf)
+    open_ = np.ones(n, dtype=bool)
+    positive = g > 0
+    hold = fired(g, strict)
+    for k in range(g.shape[0] - 1):
+        if not open_.any():
+            break
+        cross = open_ & positive[k] & hold[k + 1]
+        dip = open_ & positive[k] & positive[k + 1] & (rate[k] < 0) & (rate[k + 1] > 0)
+        peak = open_ & ~positive[k] & hold[k + 1] & (rate[k] > 0) & (rate[k + 1] < 0)
+        lo = np.full(n, SAMPLES[k])
+        hi = np.full(n, SAMPLES[k + 1])
+        g_lo, g_hi = g[k].copy(), g[k + 1].copy()
+        found = cross.copy()
+        if dip.any():
+            sel = np.nonzero(dip)[0]
+            t_min, g_min = minimize_on(fun_for(sel), lo[sel], hi[sel])
+            real = fired(g_min, strict[sel])
+            hi[sel[real]], g_hi[sel[real]] = t_min[real], g_min[real]
+            found[sel[real]] = True
+        if peak.any():
+            sel = np.nonzero(peak)[0]
+            f = fun_for(sel)
+            t_max, neg = minimize_on(lambda th: -f(th), lo[sel], hi[sel])
+            real = -neg > 0
+            lo[sel[real]], g_lo[sel[real]] = t_max[real], -neg[real]
+            found[sel[real]] = True
+        if found.any():
+            sel = np.nonzero(found)[0]
+            theta[sel] = locate_crossing(fun_for(sel), lo[sel], hi[sel], g_lo[sel],
+                                         g_hi[sel], strict[sel], tol[sel])
+            open_[sel] = False
+    return theta
+
+
+def minimize_on(fun: ThetaFunction, lo: np.ndarray, hi: np.ndarray,
+                iterations: int = DIP_ITERATIONS) -> tuple[np.ndarray, np.ndarray]:
+    """Golden-section search for the minimum of ``fun`` on [lo, hi] (each (n,)).
+
+    Returns (theta, value) of the best point seen, each (n,).
+    """
+    a, b = lo.copy(), hi.copy()
+    c = b - _GOLDEN * (b - a)
+    d = a + _GOLDEN * (b - a)
+    fc, fd = fun(c), fun(d)
+    best_t = np.where(fc < fd, c, d)
+    best_f = np.minimum(fc, fd)
+    for _ in range(iterations):
+        left = fc < fd  # the minimum lies in [a, d]
+        a_new = np.where(left, a, c)
+        b_new = np.where(left, d, b)
+        # Golden section reuses one interior point per iteration.
+        keep_t = np.where(left, c, d)
+        keep_f = np.where(left, fc, fd)
+        probe = np.where(left, b_new - _GOLDEN * (b_new - a_new),
+                         a_new + _GOLDEN * (b_new - a_new))
+        fp = fun(probe)
+        c, fc = np.where(left, probe, keep_t), np.where(left, fp, keep_f)
+        d, fd = np.where(left, keep_t, probe), np.where(left, keep_f, fp)
+        a, b = a_new, b_new
+        better = fp < best_f
+        best_t = np.where(better, probe, best_t)
+        best_f = np.where(better, fp, best_f)
+    return best_t, best_f
+
+
+def locate_crossing(fun: ThetaFunction, lo: np.ndarray, hi: np.ndarray,
+                    g_lo: np.ndarray, g_hi: np.ndarray, strict: np.ndarray,
+                    tol: np.ndarray) -> np.ndarray:
+    """Locate where g goes from > 0 (at ``lo``) to firing (at ``hi``).
+
+    Illinois regula falsi with a bisection safeguard, vectorised.
+
+    Parameters
+    ----------
+    fun : callable theta (n,) -> g (n,)
+    lo, hi, g_lo, g_hi : (n,)
+        A bracket: g_lo > 0 and ``fired(g_hi, strict)``.
+    tol : (n,)
+        Width in theta at which to stop (event tolerance divided by the step).
+
+    Returns
+    -------
+    theta : (n,) the right end of the final bracket, where the guard holds, so the
+        state there is the one just after the crossing.
+    """
+    lo, hi, g_lo, g_hi = lo.copy(), hi.copy(), g_lo.copy(), g_hi.copy()
+    side = np.zeros(lo.shape, dtype=int)
+    for it in range(MAX_ROOT_ITERATIONS):
+        open_ = (hi - lo) > tol
+        if not open_.any():
+            break
+        wl = np.where(side == 1, 0.5, 1.0)
+        wh = np.where(side == -1, 0.5, 1.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = (lo * wh * g_hi - hi * wl * g_lo) / (wh * g_hi - wl * g_lo)
+        mid = 0.5 * (lo + hi)
+        # Every fourth iteration, and when the secant leaves the bracket, bisect.
+        bad = ~np.isfinite(x) | (x <= lo) | (x >= hi) | (it % 4 == 3)
+        x = np.where(bad, mid, x)
+        # Keep the new point away from the ends so the bracket always shrinks by tol.
+        x = np.clip(x, lo + 0.5 * tol, hi - 0.5 * tol)
+        x = np.where(open_, x, hi)
+        gx = fun(x)
+        hold = fired(gx, strict)
+        move_hi = open_ & hold
+        move_lo = open_ & ~hold
+        hi = np.where(move_hi, x, hi)
+        g_hi = np.where(move_hi, gx, g_hi)
+        lo = np.where(move_lo, x, lo)
+        g_lo = np.where(move_lo, gx, g_lo)
+        side = np.where(move_hi, 1, np.where(move_lo, -1, side))
+    return hi
+
+
+def locate_change(fun: Callable[[np.ndarray], np.ndarray], lo: np.ndarray,
+                  hi: np.ndarray, tol: np.ndarray) -> np.ndarray:
+    """Bisection for where a boolean goes from True (at lo) to False (at hi).
+
+    Returns the right end of the final bracket (first point seen False), (n,).
+    """
+    lo, hi = lo.copy(), hi.copy()
+    for _ in range(MAX_ROOT_ITERATIONS):
+        open_ = (hi - lo) > tol
+        if not open_.any():
+            break
+        mid = np.where(open_, 0.5 * (lo + hi), hi)
+        ok = fun(mid)
+        lo = np.where(open_ & ok, mid, lo)
+        hi = np.where(open_ & ~ok, mid, hi)
+    return hi

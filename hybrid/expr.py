@@ -1,0 +1,848 @@
+"""The safe expression language of automaton files: Python syntax, a whitelist, sympy.
+
+Expressions are parsed with :func:`ast.parse` and the tree is walked against a whitelist
+of node types, operators, names and functions; the sympy expression is built node by
+node.  Nothing is ever evaluated: no ``eval``, ``exec``, ``sympify``, ``parse_expr`` or
+``sympy.S`` on the text (all of those execute code).
+
+The grammar (see ``docs/FORMAT.md``):
+
+* arithmetic: int and float literals, names, ``+ - * / **``, unary ``-``/``+``,
+  parentheses and calls (positional arguments only) of the functions in
+  :data:`FUNCTIONS`; ``pi`` is the only built-in constant;
+* conditions: comparisons ``< <= > >=`` (chains ``a < b < c`` mean ``a < b and b < c``)
+  joined by ``and``, ``or``, ``not``, and the literals ``True``/``False``;
+* ``where(condition, a, b)`` is the value ``a`` where the condition holds, else ``b``;
+* a guard (``when``) is exactly one comparison; a scenario value is a distribution
+  ``uniform(a, b)``, ``normal(mu, sigma)``, ``choice(a, b, ...)`` or an expression.
+
+Every error is an :class:`~hybrid.errors.ExpressionError` with the 0-based column of the
+offending token, the token, and what is allowed instead.
+"""
+from __future__ import annotations
+
+__all__ = [
+    "parse_expression", "parse_condition", "parse_guard", "parse_distribution",
+    "to_source", "NUMPY_FUNCTIONS", "wrap", "sinc",
+]
+
+import ast
+import difflib
+import math
+import re
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Callable, Mapping, NoReturn
+
+import numpy as np
+import sympy
+from sympy.core.function import ArgumentIndexError
+from sympy.printing.str import StrPrinter
+
+from .errors import ExpressionError
+from .model import Distribution, Guard
+
+# --------------------------------------------------------------------------- limits
+#: Longest expression text accepted (characters).
+MAX_LENGTH = 10_000
+#: Deepest nesting accepted (levels of the syntax tree; a left-associative chain such
+#: as ``a + b - c * d`` counts as one level, so long sums and products are fine).
+MAX_DEPTH = 100
+#: Largest exact number (in bits) a power of numbers may produce, e.g. ``2**14000``
+#: is refused: it would take long to compute and print and mean nothing physically.
+MAX_POWER_BITS = 14_000
+#: Largest exponent of a power of an irrational number (``sqrt(2)**1000``).
+MAX_SYMBOLIC_EXPONENT = 1_000
+
+
+# --------------------------------------------------------------------------- functions
+class wrap(sympy.Function):
+    r"""The angle ``a`` mapped into :math:`(-\pi, \pi]`: ``pi - Mod(pi - a, 2*pi)``.
+
+    Evaluates exactly at real numbers (``wrap(4)`` is ``4 - 2*pi``), is idempotent
+    (``wrap(wrap(a))`` is ``wrap(a)``) and has derivative 1 (almost everywhere).
+    """
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, a: sympy.Expr) -> sympy.Expr | None:
+        if isinstance(a, wrap):
+            return a
+        if a.is_number and a.is_extended_real and a.is_finite:
+            return sympy.pi - sympy.Mod(sympy.pi - a, 2 * sympy.pi)
+        return None
+
+    def fdiff(self, argindex: int = 1) -> sympy.Expr:
+        if argindex != 1:
+            raise ArgumentIndexError(self, argindex)
+        return sympy.S.One
+
+    def _eval_rewrite_as_Mod(self, a: sympy.Expr, **kwargs) -> sympy.Expr:
+        return sympy.pi - sympy.Mod(sympy.pi - a, 2 * sympy.pi)
+
+    def _eval_evalf(self, prec: int) -> sympy.Expr | None:
+        a = self.args[0]
+        if not a.is_number:
+            return None
+        return self._eval_rewrite_as_Mod(a)._eval_evalf(prec)
+
+    def _eval_is_extended_real(self) -> bool | None:
+        return True if self.args[0].is_extended_real else None
+
+    def _eval_is_finite(self) -> bool | None:
+        return True if self.args[0].is_extended_real else None
+
+
+class sinc(sympy.sinc):
+    r"""The unnormalised sinc, :math:`\sin(a)/a` with value 1 at 0.
+
+    sympy's own :class:`sympy.sinc` (evaluation at 0 and multiples of pi, series,
+    ``rewrite(sin)``, numeric evaluation through mpmath) with a derivative that is
+    defined at 0: ``Piecewise(((a*cos(a) - sin(a))/a**2, Ne(a, 0)), (0, True))``.
+
+    Notes
+    -----
+    Differentiating the piecewise derivative again gives 0 at exactly ``a = 0``, not
+    the true value -1/3 of the second derivative there (sympy issue 11402).
+    """
+
+    def fdiff(self, argindex: int = 1) -> sympy.Expr:
+        if argindex != 1:
+            raise ArgumentIndexError(self, argindex)
+        a = self.args[0]
+        return sympy.Piecewise(((a * sympy.cos(a) - sympy.sin(a)) / a**2, sympy.Ne(a, 0)),
+                               (sympy.S.Zero, True))
+
+
+def _wrap_numpy(a):
+    """Numeric :class:`wrap`: ``pi - mod(pi - a, 2*pi)``, never returning -pi.
+
+    (``np.mod`` rounds to ``2*pi`` for tiny negative arguments, which would give -pi.)
+    """
+    r = np.pi - np.mod(np.pi - a, 2 * np.pi)
+    return np.where(r > -np.pi, r, r + 2 * np.pi)
+
+
+def _sinc_numpy(a):
+    """Numeric :class:`sinc`: ``np.sinc`` is the normalised sin(pi x)/(pi x)."""
+    return np.sinc(np.asarray(a) / np.pi)
+
+
+#: Numeric implementations of the custom functions, keyed by sympy class name, for
+#: ``sympy.lambdify(args, expr, modules=[NUMPY_FUNCTIONS, "numpy"])``.
+NUMPY_FUNCTIONS: dict[str, Callable] = {"wrap": _wrap_numpy, "sinc": _sinc_numpy}
+
+
+@dataclass(frozen=True)
+class _Function:
+    """A whitelisted function: arity bounds, how to write it, the sympy builder."""
+
+    low: int
+    high: int | None          # None: no upper bound
+    usage: str
+    build: Callable[..., sympy.Expr] | None   # None: built specially (where)
+
+
+def _hypot(a: sympy.Expr, b: sympy.Expr) -> sympy.Expr:
+    return sympy.sqrt(a**2 + b**2)
+
+
+_FUNCTIONS: Mapping[str, _Function] = MappingProxyType({
+    "sin": _Function(1, 1, "sin(a)", sympy.sin),
+    "cos": _Function(1, 1, "cos(a)", sympy.cos),
+    "tan": _Function(1, 1, "tan(a)", sympy.tan),
+    "asin": _Function(1, 1, "asin(a)", sympy.asin),
+    "acos": _Function(1, 1, "acos(a)", sympy.acos),
+    "atan": _Function(1, 1, "atan(a)", sympy.atan),
+    "atan2": _Function(2, 2, "atan2(y, x)", sympy.atan2),
+    "sinh": _Function(1, 1, "sinh(a)", sympy.sinh),
+    "cosh": _Function(1, 1, "cosh(a)", sympy.cosh),
+    "tanh": _Function(1, 1, "tanh(a)", sympy.tanh),
+    "exp": _Function(1, 1, "exp(a)", sympy.exp),
+    "log": _Function(1, 1, "log(a)", sympy.log),
+    "sqrt": _Function(1, 1, "sqrt(a)", sympy.sqrt),
+    "abs": _Function(1, 1, "abs(a)", sympy.Abs),
+    "sign": _Function(1, 1, "sign(a)", sympy.sign),
+    "min": _Function(2, None, "min(a, b, ...)", sympy.Min),
+    "max": _Function(2, None, "max(a, b, ...)", sympy.Max),
+    "hypot": _Function(2, 2, "hypot(a, b)", _hypot),
+    "sinc": _Function(1, 1, "sinc(a)", sinc),
+    "wrap": _Function(1, 1, "wrap(a)", wrap),
+    "where": _Function(3, 3, "where(condition, a, b)", None),
+})
+
+_DISTRIBUTIONS: Mapping[str, _Function] = MappingProxyType({
+    "uniform": _Function(2, 2, "uniform(low, high)", None),
+    "normal": _Function(2, 2, "normal(mean, std)", None),
+    "choice": _Function(1, None, "choice(a, b, ...)", None),
+})
+
+#: The functions an expression may call.
+FUNCTIONS: tuple[str, ...] = tuple(_FUNCTIONS)
+
+_ALLOWED = ("numbers, names, + - * / **, parentheses and the functions "
+            + " ".join(FUNCTIONS))
+_CONDITIONS = "comparisons < <= > >= joined by and, or, not"
+_GUARD_RULE = ("`when` must be one comparison lhs OP rhs with OP one of < <= > >=; "
+               "put other conditions in `provided`")
+
+_BINARY_SYMBOLS: Mapping[type, str] = MappingProxyType({
+    ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**",
+    ast.FloorDiv: "//", ast.Mod: "%", ast.MatMult: "@", ast.BitXor: "^",
+    ast.BitOr: "|", ast.BitAnd: "&", ast.LShift: "<<", ast.RShift: ">>",
+})
+_COMPARE_SYMBOLS: Mapping[type, str] = MappingProxyType({
+    ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">=", ast.Eq: "==",
+    ast.NotEq: "!=", ast.Is: "is", ast.IsNot: "is", ast.In: "in", ast.NotIn: "not",
+})
+_RELATIONS: Mapping[type, Callable[[sympy.Expr, sympy.Expr], sympy.Basic]] = \
+    MappingProxyType({ast.Lt: sympy.Lt, ast.LtE: sympy.Le, ast.Gt: sympy.Gt,
+                      ast.GtE: sympy.Ge})
+#: Operators whose left operand does not add a nesting level (left-associative chains).
+_CHAIN_OPS = (ast.Add, ast.Sub, ast.Mult, ast.Div)
+
+_OPERATOR_ERRORS: Mapping[type, str] = MappingProxyType({
+    ast.BitXor: "`^` is not a power (in Python it is bitwise xor); use ** as in x**2",
+    ast.FloorDiv: "`//` (floor division) is not allowed; use / ",
+    ast.Mod: "`%` (modulo) is not allowed; use wrap(a) for angles",
+    ast.MatMult: "`@` (matrix product) is not allowed",
+    ast.BitOr: "`|` is not allowed; join conditions with `or`",
+    ast.BitAnd: "`&` is not allowed; join conditions with `and`",
+    ast.LShift: "`<<` (bit shift) is not allowed",
+    ast.RShift: "`>>` (bit shift) is not allowed",
+    ast.Invert: "`~` is not allowed; negate a condition with `not`",
+    ast.Eq: ("`==` is not allowed: exact equality of real numbers practically never "
+             "holds along a flow; use <= or >= (a crossing)"),
+    ast.NotEq: ("`!=` is not allowed: exact (in)equality of real numbers is not "
+                "meaningful along a flow; use < or >"),
+    ast.Is: "`is` is not allowed; use comparisons < <= > >=",
+    ast.IsNot: "`is not` is not allowed; use comparisons < <= > >=",
+    ast.In: "`in` is not allowed; use comparisons < <= > >=",
+    ast.NotIn: "`not in` is not allowed; use comparisons < <= > >=",
+})
+
+_NODE_ERRORS: Mapping[type, str] = MappingProxyType({
+    ast.Attribute: "attribute access is not allowed",
+    ast.Subscript: "indexing (x[...]) is not allowed",
+    ast.Slice: "slices are not allowed",
+    ast.Lambda: "lambda is not allowed",
+    ast.ListComp: "comprehensions are not allowed",
+    ast.SetComp: "comprehensions are not allowed",
+    ast.DictComp: "comprehensions are not allowed",
+    ast.GeneratorExp: "generator expressions are not allowed",
+    ast.List: "lists are not allowed",
+    ast.Tuple: "tuples are not allowed (a stray comma?)",
+    ast.Set: "sets are not allowed",
+    ast.Dict: "dicts are not allowed",
+    ast.JoinedStr: "f-strings are not allowed",
+    ast.FormattedValue: "f-strings are not allowed",
+    ast.Starred: "starred arguments (*args) are not allowed",
+    ast.NamedExpr: "assignment expressions (:=) are not allowed",
+    ast.IfExp: ("conditional expressions `a if c else b` are not allowed; "
+                "use where(c, a, b)"),
+    ast.Await: "await is not allowed",
+    ast.Yield: "yield is not allowed",
+    ast.YieldFrom: "yield is not allowed",
+    ast.keyword: "keyword arguments are not allowed; pass arguments by position",
+})
+_ALLOWED_NODES = (ast.Expression, ast.Constant, ast.Name, ast.BinOp, ast.UnaryOp,
+                  ast.Call, ast.Compare, ast.BoolOp)
+_OPERATOR_NODES = (ast.expr_context, ast.operator, ast.unaryop, ast.cmpop, ast.boolop)
+
+
+# --------------------------------------------------------------------------- helpers
+def _suggest(word: str, candidates) -> str:
+    """`` did you mean 'x'?`` for the closest candidate, or ``""``."""
+    close = difflib.get_close_matches(word, sorted(set(candidates)), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _listing(words, limit: int = 20) -> str:
+    words = sorted(set(words))
+    shown = ", ".join(words[:limit])
+    return shown + (", ..." if len(words) > limit else "") if words else "(none)"
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _number(value: int | float, text: str = "") -> sympy.Expr:
+    """The sympy number for a Python int or float (floats keep their exact value)."""
+    if isinstance(value, int):
+        return sympy.Integer(value)
+    if not math.isfinite(value):
+        raise ExpressionError(f"{value!r} is not a finite number", text)
+    return sympy.Float(value)
+
+
+def _not_a_value(kind: str, value: object) -> ExpressionError:
+    hint = (" (YAML reads yes/no/on/off/true/false as booleans; quote the value)"
+            if isinstance(value, bool) else "")
+    return ExpressionError(f"expected {kind}, got {type(value).__name__} {value!r}{hint}")
+
+
+_UNDEFINED = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
+
+
+def _power_too_large(base: sympy.Expr, exponent: sympy.Expr) -> bool:
+    """Whether ``base**exponent`` of numbers would be an absurdly large exact number."""
+    if not (base.is_number and exponent.is_Number) or base in (0, 1, -1):
+        return False
+    if base.is_Rational and exponent.is_Rational:
+        bits = max(abs(base.p), base.q).bit_length()
+        return abs(exponent) * bits > MAX_POWER_BITS
+    if base.is_Float:
+        return False
+    return abs(exponent) > MAX_SYMBOLIC_EXPONENT
+
+
+# --------------------------------------------------------------------------- the parser
+class _Parser:
+    """Walks the tree of one expression text; every error points into that text.
+
+    ``text`` is the text as written; ``source`` the part given to :func:`ast.parse`
+    (without leading blanks, which Python would reject as an indentation), starting at
+    character ``shift`` of ``text``.
+    """
+
+    def __init__(self, text: str, names: Mapping[str, sympy.Symbol]):
+        self.text = text
+        self.names = names
+        self.source = text.lstrip(" \t\f")
+        self.shift = len(text) - len(self.source)
+        self.starts = [0] + [m.end() for m in re.finditer(r"\r\n|\r|\n", self.source)]
+
+    # ------------------------------------------------------------ positions, errors
+    def offset(self, lineno: int, col_bytes: int) -> int:
+        """Character offset in ``text`` of an ast position (line, UTF-8 byte column)."""
+        lineno = min(max(lineno, 1), len(self.starts))
+        start = self.starts[lineno - 1]
+        end = self.starts[lineno] if lineno < len(self.starts) else len(self.source)
+        line = self.source[start:end].encode("utf-8")
+        return self.shift + start + len(line[:col_bytes].decode("utf-8", errors="ignore"))
+
+    def start(self, node: ast.AST) -> int:
+        return self.offset(node.lineno, node.col_offset)
+
+    def end(self, node: ast.AST) -> int:
+        return self.offset(node.end_lineno, node.end_col_offset)
+
+    def span(self, node: ast.AST) -> tuple[int, str]:
+        """Column and token of a node: where to point and what to show."""
+        if isinstance(node, (ast.Attribute, ast.Subscript)):
+            # point at the `.` or `[`, not at the object in front of it
+            column = self.end(node.value)
+            rest = self.text[column:self.end(node)]
+            return column + (len(rest) - len(rest.lstrip(" \t)"))), rest.lstrip(" \t)")
+        column = self.start(node)
+        return column, self.text[column:self.end(node)]
+
+    def operator(self, left: ast.AST, right: ast.AST, symbol: str) -> tuple[int, str]:
+        """Column and token of the operator ``symbol`` between two operands."""
+        low, high = self.end(left), self.start(right)
+        found = self.text.find(symbol, low, high)
+        return (found, symbol) if found >= 0 else (low, symbol)
+
+    def fail(self, message: str, where: ast.AST | tuple[int, str]) -> NoReturn:
+        column, token = self.span(where) if isinstance(where, ast.AST) else where
+        raise ExpressionError(message, self.text, column, token)
+
+    def binop_span(self, node: ast.BinOp) -> tuple[int, str]:
+        return self.operator(node.left, node.right, _BINARY_SYMBOLS[type(node.op)])
+
+    # ------------------------------------------------------------ parsing, screening
+    def parse(self) -> ast.expr:
+        """The body of the parsed text, screened against the whitelist."""
+        try:
+            tree = ast.parse(self.source, mode="eval")
+        except SyntaxError as err:
+            self.syntax_error(err)
+        except (RecursionError, MemoryError):
+            raise ExpressionError(f"expression too complex (nested more than "
+                                  f"{MAX_DEPTH} levels)", self.text) from None
+        except ValueError as err:  # null bytes before Python 3.12
+            raise ExpressionError(f"syntax error: {err}", self.text) from None
+        self.screen(tree)
+        return tree.body
+
+    def syntax_error(self, err: SyntaxError) -> NoReturn:
+        if err.lineno and err.offset and err.offset > 0:
+            lineno = min(max(err.lineno, 1), len(self.starts))
+            column = self.shift + self.starts[lineno - 1] + err.offset - 1
+        else:
+            column = len(self.text)
+        column = min(max(column, 0), len(self.text))
+        message = (err.msg or "invalid syntax").removesuffix(" (<unknown>, line 1)")
+        raise ExpressionError(f"syntax error: {message}; expected an expression of "
+                              f"{_ALLOWED}", self.text, column,
+                              self.text[column:column + 1]) from None
+
+    def screen(self, tree: ast.Expression) -> None:
+        """Reject every node, operator and constant outside the grammar.
+
+        Walks the tree without recursion; reports the leftmost offence, so that
+        ``__import__('os').system`` is refused at ``__import__``.
+        """
+        offences: list[tuple[int, int, str, tuple[int, str]]] = []
+        stack: list[tuple[ast.AST, int]] = [(tree.body, 1)]
+        while stack:
+            node, depth = stack.pop()
+            if depth > MAX_DEPTH:
+                self.fail(f"expression nested too deeply (more than {MAX_DEPTH} levels)",
+                          node)
+            problem = self.offence(node)
+            if problem is not None:
+                message, where = problem
+                offences.append((where[0], len(offences), message, where))
+            for child in ast.iter_child_nodes(node):
+                if isinstance(child, _OPERATOR_NODES):
+                    continue
+                chained = (isinstance(node, ast.BinOp) and isinstance(node.op, _CHAIN_OPS)
+                           and child is node.left)
+                stack.append((child, depth if chained else depth + 1))
+        if offences:
+            _, _, message, where = min(offences)
+            self.fail(message, where)
+
+    def offence(self, node: ast.AST) -> tuple[str, tuple[int, str]] | None:
+        """What is wrong with one node by itself (not its context), or None."""
+        if isinstance(node, ast.Name):
+            if node.id.startswith("__"):
+                return (f"names starting with '__' are not allowed ({node.id}); "
+                        f"expressions may only use {_ALLOWED}"), self.span(node)
+            return None
+        if isinstance(node, ast.Constant):
+            value = node.value
+            if isinstance(value, (bool, int, float)):
+                return None
+            kinds = {str: "strings are not allowed", bytes: "bytes are not allowed",
+                     complex: "complex numbers are not allowed"}
+            message = kinds.get(type(value), f"{value!r} is not allowed")
+            return f"{message}; expressions may only use {_ALLOWED}", self.span(node)
+        if isinstance(node, ast.BinOp):
+            if not isinstance(node.op, (*_CHAIN_OPS, ast.Pow)):
+                message = _OPERATOR_ERRORS.get(type(node.op), "operator not allowed")
+                return (f"{message}; the operators are + - * / **",
+                        self.binop_span(node))
+            return None
+        if isinstance(node, ast.UnaryOp):
+            if isinstance(node.op, ast.Invert):
+                return _OPERATOR_ERRORS[ast.Invert], self.span(node)
+            return None
+        if isinstance(node, ast.Compare):
+            operands = [node.left, *node.comparators]
+            for k, op in enumerate(node.ops):
+                if type(op) not in _RELATIONS:
+                    where = self.operator(operands[k], operands[k + 1],
+                                          _COMPARE_SYMBOLS[type(op)])
+                    return _OPERATOR_ERRORS[type(op)], where
+            return None
+        if isinstance(node, _ALLOWED_NODES):
+            return None
+        if not hasattr(node, "col_offset"):   # ast.arguments, ast.comprehension, ...
+            return None
+        if isinstance(node, ast.arg):
+            return None                        # reported with its lambda
+        message = _NODE_ERRORS.get(type(node), f"{type(node).__name__} is not allowed")
+        return f"{message}; expressions may only use {_ALLOWED}", self.span(node)
+
+    # ------------------------------------------------------------ arithmetic
+    def checked(self, result: sympy.Basic, where: ast.AST | tuple[int, str]) -> sympy.Expr:
+        """``result`` if it is a defined real value; an error at ``where`` if not."""
+        if result in _UNDEFINED or any(a in _UNDEFINED for a in result.args):
+            self.fail("the value is undefined or infinite here (division by zero?)",
+                      where)
+        if isinstance(result, sympy.Float) and not math.isfinite(float(result)):
+            self.fail("number out of the range of floating point", where)
+        if result.is_number and result.is_extended_real is False:
+            self.fail(f"the value {result} is not a real number", where)
+        return result
+
+    def arith(self, node: ast.expr) -> sympy.Expr:
+        """The sympy value of an arithmetic node."""
+        if isinstance(node, ast.BinOp):
+            return self.binop(node)
+        if isinstance(node, ast.Constant):
+            if isinstance(node.value, bool):
+                self.fail(f"{node.value} is a condition, not a number", node)
+            if isinstance(node.value, float) and not math.isfinite(node.value):
+                self.fail("number out of the range of floating point", node)
+            return _number(node.value)
+        if isinstance(node, ast.Name):
+            return self.name(node)
+        if isinstance(node, ast.UnaryOp):
+            if isinstance(node.op, ast.Not):
+                self.fail("a condition (`not ...`) cannot be used as a number; "
+                          "use where(condition, a, b)", node)
+            value = self.arith(node.operand)
+            return -value if isinstance(node.op, ast.USub) else value
+        if isinstance(node, ast.Call):
+            return self.call(node)
+        if isinstance(node, (ast.Compare, ast.BoolOp)):
+            self.fail("a condition cannot be used as a number; "
+                      "use where(condition, a, b)", node)
+        self.fail(f"expected an expression of {_ALLOWED}", node)  # pragma: no cover
+
+    def binop(self, node: ast.BinOp) -> sympy.Expr:
+        if isinstance(node.op, ast.Pow):
+            base, exponent = self.arith(node.left), self.arith(node.right)
+            if _power_too_large(base, exponent):
+                self.fail("the power is too large to compute exactly", self.binop_span(node))
+            return self.build(sympy.Pow, (base, exponent), self.binop_span(node))
+        # A left-associative chain a + b - c * d / e ..., walked without recursion.
+        spine = []
+        while isinstance(node, ast.BinOp) and isinstance(node.op, _CHAIN_OPS):
+            spine.append(node)
+            node = node.left
+        terms = [self.arith(node)]
+        for link in reversed(spine):
+            right = self.arith(link.right)
+            if isinstance(link.op, ast.Add):
+                terms.append(right)
+            elif isinstance(link.op, ast.Sub):
+                terms.append(-right)
+            else:
+                where = self.binop_span(link)
+                left = self.build(sympy.Add, terms, where)
+                terms = [self.build(sympy.Mul, (left, right), where)
+                         if isinstance(link.op, ast.Mult) else
+                         self.build(lambda a, b: a / b, (left, right), where)]
+        return self.build(sympy.Add, terms, self.binop_span(spine[0]))
+
+    def build(self, function: Callable[..., sympy.Basic], args,
+              where: ast.AST | tuple[int, str]) -> sympy.Expr:
+        """``function(*args)``, checked; sympy's own complaints become errors here."""
+        try:
+            result = function(*args)
+        except (TypeError, ValueError, ArithmeticError) as err:
+            self.fail(f"cannot compute this: {err}", where)
+        return self.checked(result, where)
+
+    def name(self, node: ast.Name) -> sympy.Expr:
+        name = node.id
+        if name in self.names:
+            return self.names[name]
+        if name == "pi":
+            return sympy.pi
+        if name in _FUNCTIONS:
+            self.fail(f"{name!r} is a function; call it as {_FUNCTIONS[name].usage}", node)
+        if name in _DISTRIBUTIONS:
+            self.fail(f"{name!r} is a distribution, allowed only as a whole scenario "
+                      f"value {_DISTRIBUTIONS[name].usage}", node)
+        hint = _suggest(name, [*self.names, "pi", *_FUNCTIONS])
+        self.fail(f"unknown name {name!r}{hint} (names: {_listing([*self.names, 'pi'])})",
+                  node)
+
+    def call(self, node: ast.Call) -> sympy.Expr:
+        if not isinstance(node.func, ast.Name):
+            self.fail(f"only the functions {' '.join(FUNCTIONS)} can be called",
+                      node.func)
+        name = node.func.id
+        if name in _DISTRIBUTIONS:
+            self.fail(f"a distribution {_DISTRIBUTIONS[name].usage} is allowed only as "
+                      f"the whole value of a scenario entry", node.func)
+        if name not in _FUNCTIONS:
+            if name in self.names:
+                self.fail(f"{name!r} is not a function; to multiply write {name}*(...)",
+                          node.func)
+            hint = _suggest(name, _FUNCTIONS) or _suggest(name, self.names)
+            self.fail(f"unknown function {name!r}{hint}; the functions are "
+                      f"{' '.join(FUNCTIONS)}", node.func)
+        function = _FUNCTIONS[name]
+        self.arity(node, function)
+        if function.build is None:   # where(condition, a, b)
+            condition = self.cond(node.args[0])
+            a, b = self.arith(node.args[1]), self.arith(node.args[2])
+            return self.build(lambda: sympy.Piecewise((a, condition), (b, True)), (), node)
+        args = [self.arith(arg) for arg in node.args]
+        return self.build(function.build, args, node)
+
+    def arity(self, node: ast.Call, function: _Function) -> None:
+        count = len(node.args)
+        if count < function.low or (function.high is not None and count > function.high):
+            if function.high is None:
+                wanted = f"at least {function.low} arguments"
+            else:
+                plural = "s" if function.low != 1 else ""
+                wanted = f"{function.low} argument{plural}"
+            self.fail(f"{node.func.id}() takes {wanted}, as in {function.usage}; "
+                      f"got {count}", node)
+
+    # ------------------------------------------------------------ conditions
+    def cond(self, node: ast.expr) -> sympy.Basic:
+        """The sympy boolean of a condition node."""
+        if isinstance(node, ast.Compare):
+            operands = [self.arith(o) for o in (node.left, *node.comparators)]
+            relations = [self.build(_RELATIONS[type(op)], (operands[k], operands[k + 1]),
+                                    node)
+                         for k, op in enumerate(node.ops)]
+            return relations[0] if len(relations) == 1 else sympy.And(*relations)
+        if isinstance(node, ast.BoolOp):
+            join = sympy.And if isinstance(node.op, ast.And) else sympy.Or
+            return join(*(self.cond(value) for value in node.values))
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
+            return sympy.Not(self.cond(node.operand))
+        if isinstance(node, ast.Constant) and isinstance(node.value, bool):
+            return sympy.true if node.value else sympy.false
+        self.fail(f"expected a condition ({_CONDITIONS}, e.g. x > 0), "
+                  f"got an arithmetic expression", node)
+
+
+def _parser(text: object, names: Mapping[str, sympy.Symbol], kind: str) -> _Parser:
+    """A parser for ``text`` after the checks that need no parsing."""
+    if not isinstance(text, str):
+        raise _not_a_value(kind, text)
+    if not text.strip():
+        raise ExpressionError(f"empty text; expected {kind}", text)
+    if len(text) > MAX_LENGTH:
+        raise ExpressionError(f"expression too long ({len(text)} characters; "
+                              f"at most {MAX_LENGTH})", text[:80] + "...")
+    return _Parser(text, names)
+
+
+def _guarded(run: Callable[[], object], text: object):
+    """``run()``, with a RecursionError (never expected) turned into an error."""
+    try:
+        return run()
+    except RecursionError:
+        raise ExpressionError("expression too complex", str(text)[:200]) from None
+
+
+# --------------------------------------------------------------------------- public API
+def parse_expression(text: str | int | float,
+                     names: Mapping[str, sympy.Symbol]) -> sympy.Expr:
+    """Parse an arithmetic expression.
+
+    Parameters
+    ----------
+    text : str, int or float
+        The expression as written, or a number (YAML reads ``2.5`` as a float).
+    names : mapping of str to sympy.Symbol
+        Every name the expression may use; ``pi`` is always allowed too.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    ExpressionError
+        If the text is not in the grammar, uses an unknown name or function, or its
+        value is undefined (``1/0``) or not real (``sqrt(-1)``).
+
+    Examples
+    --------
+    >>> from hybrid.model import symbol
+    >>> parse_expression("2*x + hypot(3, 4)", {"x": symbol("x")})
+    2*x + 5
+    """
+    if _is_number(text):
+        return _number(text, str(text))
+
+    def run() -> sympy.Expr:
+        parser = _parser(text, names, "an expression")
+        return parser.arith(parser.parse())
+    return _guarded(run, text)
+
+
+def parse_condition(text: str | bool, names: Mapping[str, sympy.Symbol]) -> sympy.Basic:
+    """Parse a condition: comparisons ``< <= > >=`` joined by ``and``, ``or``, ``not``.
+
+    Parameters
+    ----------
+    text : str or bool
+        The condition as written; ``True``/``False`` (also as Python bools) are allowed.
+    names : mapping of str to sympy.Symbol
+
+    Returns
+    -------
+    sympy.Basic
+        A sympy boolean: relationals (Lt, Le, Gt, Ge) joined by And/Or/Not, or
+        ``sympy.true``/``sympy.false``.
+
+    Raises
+    ------
+    ExpressionError
+    """
+    if isinstance(text, bool):
+        return sympy.true if text else sympy.false
+
+    def run() -> sympy.Basic:
+        parser = _parser(text, names, "a condition")
+        return parser.cond(parser.parse())
+    return _guarded(run, text)
+
+
+def parse_guard(text: str, names: Mapping[str, sympy.Symbol]) -> Guard:
+    """Parse a ``when`` condition: exactly one comparison ``lhs OP rhs``.
+
+    Parameters
+    ----------
+    text : str
+    names : mapping of str to sympy.Symbol
+
+    Returns
+    -------
+    Guard
+        ``function = lhs - rhs`` for ``<``/``<=`` and ``rhs - lhs`` for ``>``/``>=``,
+        so that the guard holds iff ``function <= 0`` (``< 0`` when ``strict``).
+
+    Raises
+    ------
+    ExpressionError
+        If the text is not one comparison (``and``, ``or``, ``not``, chains) or not in
+        the grammar.
+    """
+    if not isinstance(text, str):
+        raise _not_a_value("one comparison lhs OP rhs", text)
+
+    def run() -> Guard:
+        parser = _parser(text, names, "one comparison lhs OP rhs")
+        body = parser.parse()
+        if not (isinstance(body, ast.Compare) and len(body.ops) == 1):
+            parser.fail(_GUARD_RULE, body)
+        lhs, rhs = parser.arith(body.left), parser.arith(body.comparators[0])
+        op = body.ops[0]
+        if isinstance(op, (ast.Lt, ast.LtE)):
+            function = lhs - rhs
+        else:
+            function = rhs - lhs
+        function = parser.checked(function, body)
+        return Guard(function=function, strict=isinstance(op, (ast.Lt, ast.Gt)),
+                     text=text)
+    return _guarded(run, text)
+
+
+def parse_distribution(text: str | int | float,
+                       names: Mapping[str, sympy.Symbol]) -> Distribution:
+    """Parse a scenario value: ``uniform(a, b)``, ``normal(mu, sigma)``,
+    ``choice(a, b, ...)`` or a plain expression (kind ``"fixed"``).
+
+    Parameters
+    ----------
+    text : str, int or float
+    names : mapping of str to sympy.Symbol
+        The names the arguments may use.
+
+    Returns
+    -------
+    Distribution
+        ``kind`` and ``args`` (sympy expressions); a plain expression ``e`` gives
+        ``Distribution("fixed", (e,))``.
+
+    Raises
+    ------
+    ExpressionError
+        For a wrong number of arguments, ``uniform(a, b)`` with numbers ``a >= b``,
+        ``normal(mu, sigma)`` with a number ``sigma <= 0``, or any expression error.
+    """
+    if _is_number(text):
+        return Distribution("fixed", (_number(text, str(text)),), str(text))
+
+    def run() -> Distribution:
+        parser = _parser(text, names, "a distribution or an expression")
+        body = parser.parse()
+        if not (isinstance(body, ast.Call) and isinstance(body.func, ast.Name)
+                and body.func.id in _DISTRIBUTIONS):
+            return Distribution("fixed", (parser.arith(body),), text)
+        kind = body.func.id
+        parser.arity(body, _DISTRIBUTIONS[kind])
+        args = tuple(parser.arith(arg) for arg in body.args)
+        if kind == "uniform" and (args[1] - args[0]).is_positive is False:
+            parser.fail(f"uniform(low, high) needs low < high; got low = {args[0]}, "
+                        f"high = {args[1]}", body)
+        if kind == "normal" and args[1].is_positive is False:
+            parser.fail(f"normal(mean, std) needs std > 0; got std = {args[1]}",
+                        body.args[1])
+        return Distribution(kind, args, text)
+    return _guarded(run, text)
+
+
+# --------------------------------------------------------------------------- printing
+class _SourcePrinter(StrPrinter):
+    """Prints sympy expressions and conditions in the file syntax."""
+
+    def _print_Float(self, expr: sympy.Float) -> str:
+        if expr._prec <= 53 and math.isfinite(float(expr)):
+            return repr(float(expr))     # shortest text that reads back exactly
+        return super()._print_Float(expr)
+
+    def _print_Exp1(self, expr) -> str:
+        return "exp(1)"
+
+    def _print_Abs(self, expr: sympy.Abs) -> str:
+        return f"abs({self._print(expr.args[0])})"
+
+    def _print_Min(self, expr: sympy.Min) -> str:
+        return f"min({self.stringify(expr.args, ', ')})"
+
+    def _print_Max(self, expr: sympy.Max) -> str:
+        return f"max({self.stringify(expr.args, ', ')})"
+
+    def _print_Piecewise(self, expr: sympy.Piecewise) -> str:
+        *pieces, (last, default) = expr.args
+        if default is not sympy.true:
+            return super()._print_Piecewise(expr)
+        out = self._print(last)
+        for value, condition in reversed(pieces):
+            out = f"where({self._print(condition)}, {self._print(value)}, {out})"
+        return out
+
+    def _print_Heaviside(self, expr) -> str:
+        a = self._print(expr.args[0])
+        middle = self._print(expr.args[1]) if len(expr.args) > 1 else "1/2"
+        return f"where({a} > 0, 1, where({a} < 0, 0, {middle}))"
+
+    def _print_Relational(self, expr) -> str:
+        lhs, rhs = self._print(expr.lhs), self._print(expr.rhs)
+        if expr.rel_op == "==":
+            return f"({lhs} <= {rhs} and {lhs} >= {rhs})"
+        if expr.rel_op == "!=":
+            return f"({lhs} < {rhs} or {lhs} > {rhs})"
+        return f"{lhs} {expr.rel_op} {rhs}"
+
+    def _operand(self, expr: sympy.Basic) -> str:
+        text = self._print(expr)
+        return f"({text})" if isinstance(expr, (sympy.And, sympy.Or)) else text
+
+    def _print_And(self, expr: sympy.And) -> str:
+        return " and ".join(self._operand(a) for a in expr.args)
+
+    def _print_Or(self, expr: sympy.Or) -> str:
+        return " or ".join(self._operand(a) for a in expr.args)
+
+    def _print_Not(self, expr: sympy.Not) -> str:
+        return f"not ({self._print(expr.args[0])})"
+
+    def _print_BooleanTrue(self, expr) -> str:
+        return "True"
+
+    def _print_BooleanFalse(self, expr) -> str:
+        return "False"
+
+
+def to_source(expr: sympy.Basic | bool | int | float) -> str:
+    """Print an expression or condition back in the file syntax.
+
+    For every expression the parser produces, ``parse_expression(to_source(e), names)``
+    equals ``e`` (likewise for conditions).  sympy objects outside the grammar that
+    sympy may produce (``Eq``, ``Ne``, ``Heaviside``) are printed as equivalent
+    expressions of the grammar; anything else falls back to sympy's own spelling.
+
+    Parameters
+    ----------
+    expr : sympy.Basic, bool, int or float
+
+    Returns
+    -------
+    str
+    """
+    if isinstance(expr, bool):
+        return "True" if expr else "False"
+    if _is_number(expr):
+        expr = _number(expr)
+    if not isinstance(expr, sympy.Basic):
+        raise TypeError(f"to_source expects a sympy expression, got {type(expr).__name__}")
+    return _SourcePrinter().doprint(expr)

@@ -1,0 +1,202 @@
+"""The result of a simulation: a hybrid time domain per run.
+
+A run is a sequence of flow *segments* (mode, times, states, dense output) separated
+by *jumps* (t, j, transition, from, to, state before, state after).  Segment ``j``
+lives on the interval [t_j, t_{j+1}] x {j} of hybrid time; an instantaneous visit of a
+mode is a segment of one point.
+"""
+from __future__ import annotations
+
+__all__ = ["Status", "Jump", "Segment", "Trace", "BatchResult"]
+
+import enum
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from . import rk
+
+
+class Status(str, enum.Enum):
+    """How a run ended. ``advice`` says what to change when the end is unwanted."""
+
+    HORIZON = "horizon"
+    MAX_JUMPS = "max_jumps"
+    ZENO_INSTANT = "zeno_instant"
+    INVARIANT_VIOLATED = "invariant_violated"
+    NON_FINITE = "non_finite"
+    STEP_UNDERFLOW = "step_underflow"
+
+    @property
+    def advice(self) -> str:
+        return _ADVICE[self]
+
+
+_ADVICE = {
+    Status.HORIZON: "the run reached the horizon",
+    Status.MAX_JUMPS: "more jumps than simulation.max_jumps: the automaton may be "
+                      "Zeno or chatter; run `verify check --only zeno`, or raise "
+                      "simulation.max_jumps",
+    Status.ZENO_INSTANT: "transitions kept firing at one instant (past "
+                         "simulation.max_jumps_per_instant): a reset lands where another "
+                         "guard already holds; add a `provided` or change the reset",
+    Status.INVARIANT_VIOLATED: "the state left the mode's invariant without any "
+                               "transition firing: add a transition out of the mode "
+                               "before the invariant's boundary",
+    Status.NON_FINITE: "a flow or the state became NaN or infinite: look for a "
+                       "division by zero, log or sqrt of a negative number, or blow-up",
+    Status.STEP_UNDERFLOW: "the step size fell below machine precision: the flow is "
+                           "too stiff or discontinuous inside a mode (a sign() or abs() "
+                           "in a flow with sliding?)",
+}
+
+STATUS_CODES: tuple[Status, ...] = tuple(Status)
+
+
+@dataclass(frozen=True)
+class Jump:
+    """A discrete transition at hybrid time (t, j-1) -> (t, j)."""
+
+    t: float
+    j: int
+    transition: str
+    source: str
+    target: str
+    before: np.ndarray
+    after: np.ndarray
+    registers_before: np.ndarray
+    registers_after: np.ndarray
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A flow in one mode at jump count ``j``.
+
+    t : (k,) times of the step ends (first entry the start of the segment);
+    x : (k, d) states there; registers : (m,) constant along the flow.
+    dense : None or (t0 (s,), h (s,), theta_end (s,), y0 (s, d), Q (s, d, 4)) for the
+    s steps, so that states between the points can be evaluated exactly as the
+    integrator produced them.
+    """
+
+    mode: str
+    j: int
+    t: np.ndarray
+    x: np.ndarray
+    registers: np.ndarray
+    dense: tuple[np.ndarray, ...] | None = None
+
+    def sample(self, per_step: int = 8) -> tuple[np.ndarray, np.ndarray]:
+        """Times (k,) and states (k, d) refined to ``per_step`` points per step on the
+        dense output (just the step ends when the run was recorded without it)."""
+        if self.dense is None or len(self.t) < 2 or per_step <= 1:
+            return self.t, self.x
+        t0, h, th_end, y0, Q = self.dense
+        theta = np.linspace(0.0, 1.0, per_step + 1)[1:]
+        th = theta[:, None] * th_end[None, :]                       # (p, s)
+        ys = [rk.dense_state(y0.T, Q.transpose(1, 0, 2), h, row) for row in th]
+        ys = np.stack(ys)                                            # (p, d, s)
+        ts = t0[None, :] + th * h[None, :]
+        order_t = np.concatenate([[self.t[0]], ts.T.ravel()])
+        order_x = np.concatenate([self.x[:1], ys.transpose(2, 0, 1).reshape(-1, ys.shape[1])])
+        return order_t, order_x
+
+    def evaluate(self, fn: Callable, parameters: np.ndarray, per_step: int = 8
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Times and values of a compiled batch function ``fn(t, X, R, P)`` along the
+        segment (see :mod:`hybrid.compile` for the layout)."""
+        t, x = self.sample(per_step)
+        n = len(t)
+        R = np.repeat(self.registers.reshape(-1, 1), n, axis=1)
+        P = np.repeat(np.asarray(parameters, float).reshape(-1, 1), n, axis=1)
+        return t, np.asarray(fn(t, x.T, R, P), float)
+
+
+@dataclass(frozen=True)
+class Trace:
+    """One run: segments, jumps, and how it ended."""
+
+    state_names: tuple[str, ...]
+    register_names: tuple[str, ...]
+    segments: tuple[Segment, ...]
+    jumps: tuple[Jump, ...]
+    status: Status
+    t_final: float
+    mode_final: str
+    x_final: np.ndarray
+    registers_final: np.ndarray
+    parameters: np.ndarray
+    parameter_names: tuple[str, ...] = ()
+    message: str = ""
+    index: int = 0
+    seed: int | None = None
+
+    @property
+    def n_jumps(self) -> int:
+        return len(self.jumps)
+
+    @property
+    def jump_times(self) -> np.ndarray:
+        return np.array([jp.t for jp in self.jumps])
+
+    def states(self, per_step: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """All segments concatenated: times (k,), states (k, d), segment index (k,)."""
+        ts, xs, ks = [], [], []
+        for k, seg in enumerate(self.segments):
+            t, x = seg.sample(per_step)
+            ts.append(t)
+            xs.append(x)
+            ks.append(np.full(len(t), k))
+        return np.concatenate(ts), np.concatenate(xs), np.concatenate(ks)
+
+    def _named(self, values: np.ndarray, names: Sequence[str]) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(names, values)}
+
+    def to_dict(self) -> dict:
+        """The JSON of DESIGN.md (``verify simulate --format json``)."""
+        names = (*self.state_names, *self.register_names)
+        jumps = [{"t": jp.t, "j": jp.j, "transition": jp.transition, "from": jp.source,
+                  "to": jp.target,
+                  "before": self._named(np.concatenate([jp.before, jp.registers_before]),
+                                        names),
+                  "after": self._named(np.concatenate([jp.after, jp.registers_after]),
+                                       names)}
+                 for jp in self.jumps]
+        return {"status": self.status.value, "message": self.message,
+                "jumps": jumps,
+                "final": {"t": self.t_final, "mode": self.mode_final,
+                          "state": self._named(self.x_final, self.state_names),
+                          "registers": self._named(self.registers_final,
+                                                   self.register_names)},
+                "parameters": self._named(self.parameters, self.parameter_names),
+                **({"seed": self.seed} if self.seed is not None else {})}
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Every run of a batch: final values as arrays, traces on demand.
+
+    status : (n,) Status; t, x, registers, mode : final values ((n,), (n, d),
+    (n, m), (n,) mode names); jumps : (n,) jump counts.  ``trace(i)`` builds run i's
+    hybrid time domain from the recorded steps.
+    """
+
+    status: tuple[Status, ...]
+    t: np.ndarray
+    x: np.ndarray
+    registers: np.ndarray
+    mode: tuple[str, ...]
+    n_jumps: np.ndarray
+    messages: tuple[str, ...]
+    build: Callable[[int], Trace] = field(repr=False, compare=False)
+    seeds: tuple[int | None, ...] | None = None
+
+    def __len__(self) -> int:
+        return len(self.status)
+
+    def trace(self, i: int) -> Trace:
+        return self.build(i)
+
+    def traces(self) -> list[Trace]:
+        return [self.build(i) for i in range(len(self))]

@@ -1,0 +1,179 @@
+"""The ``verify`` command line.
+
+    verify check FILE [--only ...] [--samples N] [--seed S] [--set NAME=VALUE ...]
+                      [--format text|markdown|json] [--workers N] [--quiet]
+    verify simulate FILE [--horizon T] [--seed S] [--set ...] [--format json|csv]
+                      [--out PATH]
+    verify plot FILE [--horizon T] [--seed S] [--set ...] [--out PNG]
+
+Exit status: 0 every check passed; 1 a property was refuted; 3 nothing refuted but
+something undecided; 2 bad input or usage (the message names file, line and field).
+"""
+from __future__ import annotations
+
+__all__ = ["main", "build_parser", "EXIT_PASS", "EXIT_FAIL", "EXIT_USAGE",
+           "EXIT_UNKNOWN"]
+
+import argparse
+import csv
+import io
+import json
+import os
+import sys
+import tempfile
+from typing import Sequence
+
+import numpy as np
+
+from hybrid import HybridError, compile_automaton, load, simulate
+from hybrid.scenario import simulate_scenario
+
+EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_UNKNOWN = 0, 1, 2, 3
+
+
+class UsageError(Exception):
+    """Bad command-line arguments (exit status 2)."""
+
+
+def _parse_set(items: Sequence[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise UsageError(f"--set {item!r}: expected NAME=VALUE, e.g. --set e=0.5")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise UsageError(f"--set {item!r}: VALUE must be a number, got {value!r}") \
+                from None
+    return out
+
+
+def write_atomically(path: str, data: bytes) -> None:
+    """Write ``data`` to ``path`` all or nothing (a temporary file renamed)."""
+    folder = os.path.dirname(os.path.abspath(path)) or "."
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".verify-", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _positive(kind):
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a {kind.__name__}, got {text!r}")
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"expected a value > 0, got {text!r}")
+        return value
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="verify", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp):
+        sp.add_argument("file", help="automaton YAML file")
+        sp.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="override a parameter (repeatable)")
+
+    c = sub.add_parser("check", help="simulate and run the file's checks")
+    common(c)
+    c.add_argument("--only", default=None,
+                   help="comma-separated subset of lyapunov,mlf,zeno,convergence")
+    c.add_argument("--samples", type=_positive(int), default=None)
+    c.add_argument("--seed", type=int, default=None)
+    c.add_argument("--format", choices=("text", "markdown", "json"), default="text")
+    c.add_argument("--workers", type=_positive(int), default=1)
+    c.add_argument("--quiet", action="store_true", help="no progress bar")
+    c.add_argument("--out", default=None, help="also write the report to this file")
+
+    s = sub.add_parser("simulate", help="simulate one run and print its jumps")
+    common(s)
+    s.add_argument("--horizon", type=_positive(float), default=None)
+    s.add_argument("--seed", type=int, default=None,
+                   help="replay the scenario draw of this run seed")
+    s.add_argument("--format", choices=("json", "csv"), default="json")
+    s.add_argument("--out", default=None, help="write here instead of stdout")
+
+    pl = sub.add_parser("plot", help="plot one run to a PNG")
+    common(pl)
+    pl.add_argument("--horizon", type=_positive(float), default=None)
+    pl.add_argument("--seed", type=int, default=None)
+    pl.add_argument("--out", default=None, help="PNG path (default: FILE stem + .png)")
+    return p
+
+
+def _one_run(args):
+    automaton = load(args.file, overrides=_parse_set(args.set))
+    compiled = compile_automaton(automaton)
+    if args.seed is not None:
+        result = simulate_scenario(compiled, [args.seed], horizon=args.horizon)
+    else:
+        result = simulate(compiled, horizon=args.horizon)
+    return compiled, result.trace(0)
+
+
+def _csv(trace) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["t", "j", "mode", *trace.state_names, *trace.register_names])
+    for seg in trace.segments:
+        t, x = seg.sample(1)
+        for ti, xi in zip(t, x):
+            w.writerow([repr(float(ti)), seg.j, seg.mode, *map(repr, map(float, xi)),
+                        *map(repr, map(float, seg.registers))])
+    return buf.getvalue()
+
+
+def cmd_simulate(args) -> int:
+    _, trace = _one_run(args)
+    text = (json.dumps(trace.to_dict(), indent=1) + "\n" if args.format == "json"
+            else _csv(trace))
+    if args.out:
+        write_atomically(args.out, text.encode())
+    else:
+        sys.stdout.write(text)
+    return EXIT_PASS
+
+
+def cmd_plot(args) -> int:
+    from hybrid.plot import plot_trace
+    compiled, trace = _one_run(args)
+    out = args.out or os.path.splitext(os.path.basename(args.file))[0] + ".png"
+    fig = plot_trace(compiled, trace)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    write_atomically(out, buf.getvalue())
+    print(f"wrote {out} ({trace.status.value}, {trace.n_jumps} jumps, "
+          f"t_final={trace.t_final:.6g})")
+    return EXIT_PASS
+
+
+def cmd_check(args) -> int:
+    from . import check as _check
+    return _check.main(args)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse has printed the usage message
+        return int(exc.code or 0) and EXIT_USAGE
+    try:
+        return {"simulate": cmd_simulate, "plot": cmd_plot, "check": cmd_check}[
+            args.command](args)
+    except (HybridError, UsageError) as exc:
+        print(f"verify {args.command}: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+        print(f"verify {args.command}: {exc}", file=sys.stderr)
+        return EXIT_USAGE
