@@ -34,9 +34,22 @@ NUMPY_NAMESPACE: dict[str, object] = {"numpy": np, "functools": functools, "math
 BatchFunction = Callable[..., np.ndarray]
 
 
+class _Printer(NumPyPrinter):
+    """NumPy printer with a cheap Piecewise (sympy's simplifies every condition)."""
+
+    def _print_Piecewise(self, expr):
+        out = "numpy.nan"
+        for value, cond in reversed(expr.args):
+            if cond == sympy.true:
+                out = self._print(value)
+            else:
+                out = (f"numpy.where({self._print(cond)}, {self._print(value)}, {out})")
+        return out
+
+
 def _printer() -> NumPyPrinter:
-    return NumPyPrinter({"fully_qualified_modules": True, "inline": True,
-                         "allow_unknown_functions": True})
+    return _Printer({"fully_qualified_modules": True, "inline": True,
+                     "allow_unknown_functions": True})
 
 
 def _namespace() -> dict[str, object]:
@@ -81,12 +94,14 @@ def generate_source(name: str, exprs: Sequence[sympy.Basic], layout: _Layout,
 
     ``kind`` is ``"rows"`` (returns an array of shape (len(exprs), n)), ``"value"``
     (one expression, returns shape (n,)) or ``"bool"`` (one condition, shape (n,)).
+    Value and condition functions broadcast: with ``t`` of shape (s, n), ``X`` of
+    shape (d, s, n) and ``R``, ``P`` of shape (m, 1, n), (k, 1, n) they return (s, n).
     """
     renamed, used = _rename(exprs)
     replacements, reduced = sympy.cse(renamed, symbols=sympy.numbered_symbols("c_"),
                                       optimizations=None, order="none")
     p = _printer()
-    lines = [f"def {name}(t, X, R, P):", "    n = t.shape[0]"]
+    lines = [f"def {name}(t, X, R, P):", "    n = t.shape[0]" if kind == "rows" else ""]
     if "t" in used:
         lines.append(f"    {_py('t')} = t")
     lines += layout.unpack_lines(used)
@@ -100,7 +115,7 @@ def generate_source(name: str, exprs: Sequence[sympy.Basic], layout: _Layout,
     else:
         dtype = "bool" if kind == "bool" else "float"
         lines.append(f"    return numpy.broadcast_to(numpy.asarray({p.doprint(reduced[0])},"
-                     f" dtype={dtype}), (n,))")
+                     f" dtype={dtype}), t.shape)")
     return "\n".join(lines) + "\n"
 
 
@@ -205,7 +220,10 @@ def compile_automaton(automaton: HybridAutomaton) -> CompiledAutomaton:
     """
     a = automaton
     layout = _Layout(a.state, a.registers, a.parameter_names)
-    ex = a.expand
+    lets = a.expanded_lets()  # once: expanding is the costly part of compiling
+
+    def ex(e: sympy.Basic) -> sympy.Basic:
+        return e.xreplace(lets)
     state_syms = [symbol(s) for s in a.state]
     mode_index = {m.name: k for k, m in enumerate(a.modes)}
     flows_expanded = [[ex(f) for f in m.flow] for m in a.modes]

@@ -20,7 +20,9 @@ from typing import Callable
 import numpy as np
 
 #: Fractions of a step where guards and invariants are sampled (0 is the step start).
-SAMPLES = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+#: With the guards' time derivatives at the same points, a crossing pair between two
+#: samples shows as a dip or a peak and is searched for.
+SAMPLES = np.array([0.0, 0.5, 1.0])
 #: Iterations of the golden-section search for a dip between two samples.
 DIP_ITERATIONS = 40
 #: Bound on root-finding iterations (Illinois with bisection safeguard).
@@ -150,25 +152,28 @@ def locate_crossing(fun: ThetaFunction, lo: np.ndarray, hi: np.ndarray,
     """
     lo, hi, g_lo, g_hi = lo.copy(), hi.copy(), g_lo.copy(), g_hi.copy()
     side = np.zeros(lo.shape, dtype=int)
+    width0 = hi - lo
     for it in range(MAX_ROOT_ITERATIONS):
         open_ = (hi - lo) > tol
         if not open_.any():
             break
-        wl = np.where(side == 1, 0.5, 1.0)
-        wh = np.where(side == -1, 0.5, 1.0)
         with np.errstate(divide="ignore", invalid="ignore"):
-            x = (lo * wh * g_hi - hi * wl * g_lo) / (wh * g_hi - wl * g_lo)
-        mid = 0.5 * (lo + hi)
-        # Every fourth iteration, and when the secant leaves the bracket, bisect.
-        bad = ~np.isfinite(x) | (x <= lo) | (x >= hi) | (it % 4 == 3)
-        x = np.where(bad, mid, x)
-        # Keep the new point away from the ends so the bracket always shrinks by tol.
+            x = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        # Bisect when the secant point is unusable or the bracket shrinks too slowly.
+        slow = (hi - lo) > width0 * 0.5 ** (it // 3 + 1) * 4
+        bad = ~np.isfinite(x) | slow
+        x = np.where(bad, 0.5 * (lo + hi), x)
+        # Stay at least tol/2 inside the bracket, so it shrinks by that much at least
+        # and the final bracket closes from both sides.
         x = np.clip(x, lo + 0.5 * tol, hi - 0.5 * tol)
         x = np.where(open_, x, hi)
         gx = fun(x)
         hold = fired(gx, strict)
         move_hi = open_ & hold
         move_lo = open_ & ~hold
+        # Illinois: halve the stale end's value when the same end moves twice.
+        g_lo = np.where(move_hi & (side == 1), 0.5 * g_lo, g_lo)
+        g_hi = np.where(move_lo & (side == -1), 0.5 * g_hi, g_hi)
         hi = np.where(move_hi, x, hi)
         g_hi = np.where(move_hi, gx, g_hi)
         lo = np.where(move_lo, x, lo)

@@ -30,10 +30,12 @@ import ast
 import difflib
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Callable, Mapping, NoReturn
 
+import mpmath
 import numpy as np
 import sympy
 from sympy.core.function import ArgumentIndexError
@@ -55,12 +57,41 @@ MAX_POWER_BITS = 14_000
 MAX_SYMBOLIC_EXPONENT = 1_000
 
 
+#: Decimal digits of a sympy Float made from a Python float (53 bits).
+_FLOAT_DIGITS = 15
+#: Above this size wrap(a) of an exact number stays unevaluated (evalf still works).
+_EXACT_WRAP_LIMIT = 2**40
+
+
 # --------------------------------------------------------------------------- functions
+def _wrap_mpf(value: mpmath.mpf, prec: int) -> mpmath.mpf:
+    """``pi - mod(pi - value, 2*pi)`` of a real mpmath number, correct to ``prec`` bits.
+
+    Works at a precision that covers the size of ``value`` (the multiple of 2*pi
+    taken away) and the smallness of the result (cancellation near 2*k*pi).
+    """
+    if not value:
+        return value
+    size = max(0, int(mpmath.mag(value)))
+    bits = prec + 20 + size
+    for _ in range(8):
+        with mpmath.workprec(bits):
+            result = mpmath.pi - (mpmath.pi - value) % (2 * mpmath.pi)
+        small = max(0, -int(mpmath.mag(result))) if result else prec
+        need = prec + 20 + size + small
+        if bits >= need:
+            break
+        bits = need
+    return result
+
+
 class wrap(sympy.Function):
     r"""The angle ``a`` mapped into :math:`(-\pi, \pi]`: ``pi - Mod(pi - a, 2*pi)``.
 
-    Evaluates exactly at real numbers (``wrap(4)`` is ``4 - 2*pi``), is idempotent
-    (``wrap(wrap(a))`` is ``wrap(a)``) and has derivative 1 (almost everywhere).
+    Evaluates exactly at exact real numbers of moderate size (``wrap(4)`` is
+    ``4 - 2*pi``), to a float at floats (``wrap(4.0)``, like ``sin(4.0)``), is
+    idempotent (``wrap(wrap(a))`` is ``wrap(a)``) and has derivative 1 (everywhere
+    but at the jumps).
     """
 
     nargs = 1
@@ -69,23 +100,41 @@ class wrap(sympy.Function):
     def eval(cls, a: sympy.Expr) -> sympy.Expr | None:
         if isinstance(a, wrap):
             return a
-        if a.is_number and a.is_extended_real and a.is_finite:
-            return sympy.pi - sympy.Mod(sympy.pi - a, 2 * sympy.pi)
-        return None
+        if not (a.is_number and a.is_extended_real and a.is_finite):
+            return None
+        if a.has(sympy.Float):
+            value = a if a.is_Float else a.evalf(_FLOAT_DIGITS)
+            if not value.is_Float:
+                return None
+            if value.is_zero:
+                return value
+            return sympy.Float(_wrap_mpf(mpmath.mpf(value._mpf_), value._prec),
+                               precision=value._prec)
+        if abs(a).evalf(5) > _EXACT_WRAP_LIMIT:
+            return None   # sympy's exact Mod is unreliable here; evalf still works
+        return cls._eval_rewrite_as_Mod(a)
 
     def fdiff(self, argindex: int = 1) -> sympy.Expr:
         if argindex != 1:
             raise ArgumentIndexError(self, argindex)
         return sympy.S.One
 
-    def _eval_rewrite_as_Mod(self, a: sympy.Expr, **kwargs) -> sympy.Expr:
+    @staticmethod
+    def _eval_rewrite_as_Mod(a: sympy.Expr, **kwargs) -> sympy.Expr:
         return sympy.pi - sympy.Mod(sympy.pi - a, 2 * sympy.pi)
 
-    def _eval_evalf(self, prec: int) -> sympy.Expr | None:
+    def _eval_evalf(self, prec: int) -> sympy.Float | None:
         a = self.args[0]
         if not a.is_number:
             return None
-        return self._eval_rewrite_as_Mod(a)._eval_evalf(prec)
+        size = abs(a).evalf(5)
+        extra = 0
+        if size.is_Float and size:
+            extra = max(0, int(mpmath.mag(mpmath.mpf(size._mpf_))))
+        value = a.evalf(mpmath.libmp.prec_to_dps(prec + extra + 20))
+        if not value.is_Float:
+            return None
+        return sympy.Float(_wrap_mpf(mpmath.mpf(value._mpf_), prec), precision=prec)
 
     def _eval_is_extended_real(self) -> bool | None:
         return True if self.args[0].is_extended_real else None
@@ -106,6 +155,11 @@ class sinc(sympy.sinc):
     Differentiating the piecewise derivative again gives 0 at exactly ``a = 0``, not
     the true value -1/3 of the second derivative there (sympy issue 11402).
     """
+
+    def _numpycode(self, printer) -> str:
+        # sympy's NumPy printer would write numpy.sinc(a/pi); lambdify's namespace
+        # resolves `sinc` to NUMPY_FUNCTIONS["sinc"], which divides by pi itself.
+        return f"sinc({printer._print(self.args[0])})"
 
     def fdiff(self, argindex: int = 1) -> sympy.Expr:
         if argindex != 1:
@@ -286,15 +340,24 @@ def _not_a_value(kind: str, value: object) -> ExpressionError:
 _UNDEFINED = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
 
 
+def _not_a_double(number: sympy.Float) -> bool:
+    """Whether a (53-bit) sympy Float lies outside the range of a float (1e-400)."""
+    return number._prec <= 53 and sympy.Float(float(number)) != number
+
+
 def _power_too_large(base: sympy.Expr, exponent: sympy.Expr) -> bool:
-    """Whether ``base**exponent`` of numbers would be an absurdly large exact number."""
+    """Whether ``base**exponent`` of exact numbers would be an absurdly large number.
+
+    (``9**9**9`` would take minutes and gigabytes; a float power is computed in
+    floating point and checked for its range afterwards.)
+    """
     if not (base.is_number and exponent.is_Number) or base in (0, 1, -1):
         return False
-    if base.is_Rational and exponent.is_Rational:
+    if base.is_Float or exponent.is_Float:
+        return False
+    if base.is_Rational:
         bits = max(abs(base.p), base.q).bit_length()
         return abs(exponent) * bits > MAX_POWER_BITS
-    if base.is_Float:
-        return False
     return abs(exponent) > MAX_SYMBOLIC_EXPONENT
 
 
@@ -331,6 +394,8 @@ class _Parser:
 
     def span(self, node: ast.AST) -> tuple[int, str]:
         """Column and token of a node: where to point and what to show."""
+        if not hasattr(node, "lineno"):   # ast.arguments, ast.comprehension
+            return 0, ""
         if isinstance(node, (ast.Attribute, ast.Subscript)):
             # point at the `.` or `[`, not at the object in front of it
             column = self.end(node.value)
@@ -356,12 +421,16 @@ class _Parser:
     def parse(self) -> ast.expr:
         """The body of the parsed text, screened against the whitelist."""
         try:
-            tree = ast.parse(self.source, mode="eval")
+            with warnings.catch_warnings():   # e.g. "invalid decimal literal" for 1x
+                warnings.simplefilter("ignore", SyntaxWarning)
+                warnings.simplefilter("ignore", DeprecationWarning)
+                tree = ast.parse(self.source, mode="eval")
         except SyntaxError as err:
             self.syntax_error(err)
-        except (RecursionError, MemoryError):
-            raise ExpressionError(f"expression too complex (nested more than "
-                                  f"{MAX_DEPTH} levels)", self.text) from None
+        except (RecursionError, MemoryError):  # the parser's own "too complex"
+            raise ExpressionError("expression too long or too deeply nested for the "
+                                  "parser; split it into `let` definitions",
+                                  self.text) from None
         except ValueError as err:  # null bytes before Python 3.12
             raise ExpressionError(f"syntax error: {err}", self.text) from None
         self.screen(tree)
@@ -382,10 +451,11 @@ class _Parser:
     def screen(self, tree: ast.Expression) -> None:
         """Reject every node, operator and constant outside the grammar.
 
-        Walks the tree without recursion; reports the leftmost offence, so that
-        ``__import__('os').system`` is refused at ``__import__``.
+        Walks the tree without recursion and reports the leftmost offence against the
+        grammar (so that ``__import__('os').system`` is refused at ``__import__``);
+        calls of unknown functions come after those (``f(x=1)``: keyword arguments).
         """
-        offences: list[tuple[int, int, str, tuple[int, str]]] = []
+        offences: list[tuple[int, int, int, str, tuple[int, str]]] = []
         stack: list[tuple[ast.AST, int]] = [(tree.body, 1)]
         while stack:
             node, depth = stack.pop()
@@ -395,7 +465,8 @@ class _Parser:
             problem = self.offence(node)
             if problem is not None:
                 message, where = problem
-                offences.append((where[0], len(offences), message, where))
+                rank = 1 if isinstance(node, ast.Call) else 0
+                offences.append((rank, where[0], len(offences), message, where))
             for child in ast.iter_child_nodes(node):
                 if isinstance(child, _OPERATOR_NODES):
                     continue
@@ -403,7 +474,7 @@ class _Parser:
                            and child is node.left)
                 stack.append((child, depth if chained else depth + 1))
         if offences:
-            _, _, message, where = min(offences)
+            *_, message, where = min(offences)
             self.fail(message, where)
 
     def offence(self, node: ast.AST) -> tuple[str, tuple[int, str]] | None:
@@ -431,6 +502,9 @@ class _Parser:
             if isinstance(node.op, ast.Invert):
                 return _OPERATOR_ERRORS[ast.Invert], self.span(node)
             return None
+        if isinstance(node, ast.Call):
+            problem = self.call_offence(node)
+            return None if problem is None else (problem, self.span(node.func))
         if isinstance(node, ast.Compare):
             operands = [node.left, *node.comparators]
             for k, op in enumerate(node.ops):
@@ -451,12 +525,14 @@ class _Parser:
     # ------------------------------------------------------------ arithmetic
     def checked(self, result: sympy.Basic, where: ast.AST | tuple[int, str]) -> sympy.Expr:
         """``result`` if it is a defined real value; an error at ``where`` if not."""
-        if result in _UNDEFINED or any(a in _UNDEFINED for a in result.args):
+        if result.has(*_UNDEFINED):
             self.fail("the value is undefined or infinite here (division by zero?)",
                       where)
-        if isinstance(result, sympy.Float) and not math.isfinite(float(result)):
+        if any(_not_a_double(number) for number in result.atoms(sympy.Float)):
             self.fail("number out of the range of floating point", where)
-        if result.is_number and result.is_extended_real is False:
+        if isinstance(result, sympy.Expr) and (result.is_extended_real is False
+                                               or result.has(sympy.I)):
+            # sqrt(-1), log(-1), asin(2), but also sqrt(-exp(x)) = I*exp(x/2)
             self.fail(f"the value {result} is not a real number", where)
         return result
 
@@ -489,7 +565,8 @@ class _Parser:
         if isinstance(node.op, ast.Pow):
             base, exponent = self.arith(node.left), self.arith(node.right)
             if _power_too_large(base, exponent):
-                self.fail("the power is too large to compute exactly", self.binop_span(node))
+                self.fail("the power is too large to compute exactly",
+                          self.binop_span(node))
             return self.build(sympy.Pow, (base, exponent), self.binop_span(node))
         # A left-associative chain a + b - c * d / e ..., walked without recursion.
         spine = []
@@ -535,21 +612,26 @@ class _Parser:
         self.fail(f"unknown name {name!r}{hint} (names: {_listing([*self.names, 'pi'])})",
                   node)
 
-    def call(self, node: ast.Call) -> sympy.Expr:
+    def call_offence(self, node: ast.Call) -> str | None:
+        """What is wrong with calling ``node.func``, or None for a whitelisted function."""
         if not isinstance(node.func, ast.Name):
-            self.fail(f"only the functions {' '.join(FUNCTIONS)} can be called",
-                      node.func)
+            return f"only the functions {' '.join(FUNCTIONS)} can be called"
+        name = node.func.id
+        if name in _FUNCTIONS or name in _DISTRIBUTIONS or name.startswith("__"):
+            return None   # distributions: see call(); dunder names: see offence()
+        if name in self.names:
+            return f"{name!r} is not a function; to multiply write {name}*(...)"
+        hint = _suggest(name, _FUNCTIONS) or _suggest(name, self.names)
+        return f"unknown function {name!r}{hint}; the functions are {' '.join(FUNCTIONS)}"
+
+    def call(self, node: ast.Call) -> sympy.Expr:
+        problem = self.call_offence(node)
+        if problem is not None:   # pragma: no cover - screen() reports it first
+            self.fail(problem, node.func)
         name = node.func.id
         if name in _DISTRIBUTIONS:
             self.fail(f"a distribution {_DISTRIBUTIONS[name].usage} is allowed only as "
                       f"the whole value of a scenario entry", node.func)
-        if name not in _FUNCTIONS:
-            if name in self.names:
-                self.fail(f"{name!r} is not a function; to multiply write {name}*(...)",
-                          node.func)
-            hint = _suggest(name, _FUNCTIONS) or _suggest(name, self.names)
-            self.fail(f"unknown function {name!r}{hint}; the functions are "
-                      f"{' '.join(FUNCTIONS)}", node.func)
         function = _FUNCTIONS[name]
         self.arity(node, function)
         if function.build is None:   # where(condition, a, b)
@@ -562,11 +644,10 @@ class _Parser:
     def arity(self, node: ast.Call, function: _Function) -> None:
         count = len(node.args)
         if count < function.low or (function.high is not None and count > function.high):
+            plural = "s" if function.low != 1 else ""
+            wanted = f"{function.low} argument{plural}"
             if function.high is None:
-                wanted = f"at least {function.low} arguments"
-            else:
-                plural = "s" if function.low != 1 else ""
-                wanted = f"{function.low} argument{plural}"
+                wanted = "at least " + wanted
             self.fail(f"{node.func.id}() takes {wanted}, as in {function.usage}; "
                       f"got {count}", node)
 
@@ -769,6 +850,16 @@ class _SourcePrinter(StrPrinter):
             return repr(float(expr))     # shortest text that reads back exactly
         return super()._print_Float(expr)
 
+    def _print_Mul(self, expr: sympy.Mul) -> str:
+        # Read back, "2*(y + 4)*z" is (2*(y + 4))*z and sympy distributes 2*(y + 4):
+        # keep the coefficient apart as 2*((y + 4)*z) (or -((y + 4)*z)).
+        coeff, rest = expr.as_coeff_Mul()
+        if (coeff != 1 and isinstance(rest, sympy.Mul)
+                and any(isinstance(factor, sympy.Add) for factor in rest.args)):
+            inner = super()._print_Mul(rest)
+            return f"-({inner})" if coeff == -1 else f"{self._print(coeff)}*({inner})"
+        return super()._print_Mul(expr)
+
     def _print_Exp1(self, expr) -> str:
         return "exp(1)"
 
@@ -813,6 +904,11 @@ class _SourcePrinter(StrPrinter):
     def _print_Or(self, expr: sympy.Or) -> str:
         return " or ".join(self._operand(a) for a in expr.args)
 
+    def _print_ITE(self, expr) -> str:
+        # sympy folds where(...) inside a condition of where(...) into ITE(c, a, b)
+        c, a, b = (self._print(arg) for arg in expr.args)
+        return f"(({c}) and ({a}) or not ({c}) and ({b}))"
+
     def _print_Not(self, expr: sympy.Not) -> str:
         return f"not ({self._print(expr.args[0])})"
 
@@ -828,8 +924,9 @@ def to_source(expr: sympy.Basic | bool | int | float) -> str:
 
     For every expression the parser produces, ``parse_expression(to_source(e), names)``
     equals ``e`` (likewise for conditions).  sympy objects outside the grammar that
-    sympy may produce (``Eq``, ``Ne``, ``Heaviside``) are printed as equivalent
-    expressions of the grammar; anything else falls back to sympy's own spelling.
+    sympy may produce (``Eq``, ``Ne``, ``ITE``, ``Heaviside``) are printed as equivalent
+    expressions of the grammar (reading those back gives an equal value, not always
+    the same sympy tree); anything else falls back to sympy's own spelling.
 
     Parameters
     ----------

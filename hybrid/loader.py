@@ -37,6 +37,7 @@ import sympy
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
+from . import expr as _expr
 from .errors import ExpressionError, HybridError, ModelError, SourceSpan
 from .expr import parse_condition, parse_distribution, parse_expression, parse_guard
 from .model import (TIME, Circle, Distribution, Guard, HybridAutomaton, Initial, Mode,
@@ -49,7 +50,8 @@ from .model import (TIME, Circle, Distribution, Guard, HybridAutomaton, Initial,
 #: may shadow them.
 FUNCTION_NAMES = frozenset(
     "sin cos tan asin acos atan atan2 sinh cosh tanh exp log sqrt abs sign min max "
-    "hypot sinc wrap where uniform normal choice".split())
+    "hypot sinc wrap where uniform normal choice".split()) | \
+    frozenset(getattr(_expr, "FUNCTIONS", ()))
 #: Built-in names of the expression language.
 BUILTIN_NAMES = frozenset({"pi", "t"})
 
@@ -73,7 +75,7 @@ SIMULATION_KEYS = ("horizon", "rtol", "atol", "event_tol", "max_step", "max_jump
 def _name_problem(name: Any) -> str | None:
     """Why ``name`` cannot name a state variable, register, parameter or let."""
     if not isinstance(name, str):
-        return (f"{_show(name)} is not a name (it was read as a {_yaml_type(name)}); "
+        return (f"{_show(name)} is not a name (YAML read it as a {_yaml_type(name)}); "
                 "names are made of letters, digits and underscores")
     if not _IDENTIFIER.match(name):
         return (f"{name!r} is not a valid name: use ASCII letters, digits and "
@@ -122,6 +124,23 @@ def _yaml_type(value: Any) -> str:
     return type(value).__name__
 
 
+def _got(value: Any) -> str:
+    """``value`` described for an error message ("the string 'x'", "a list", ...)."""
+    if value is None:
+        return "nothing"
+    if isinstance(value, bool):
+        return f"the boolean {_show(value)}"
+    if isinstance(value, (int, float)):
+        return f"the number {value!r}"
+    if isinstance(value, str):
+        return f"the string {value!r}"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, dict):
+        return "a mapping"
+    return type(value).__name__
+
+
 def _join(path: str, key: Any) -> str:
     return f"{path}.{key}" if path else str(key)
 
@@ -153,6 +172,10 @@ _TAG = "tag:yaml.org,2002:"
 _MAX_NODES = 200_000          # bound on alias expansion ("billion laughs")
 
 
+def _tag_name(tag: str) -> str:
+    return "!!" + tag[len(_TAG):] if tag.startswith(_TAG) else tag
+
+
 def _mark_span(source: str, mark) -> SourceSpan:
     return SourceSpan(source, mark.line + 1, mark.column + 1)
 
@@ -181,6 +204,9 @@ class _Document:
             context = f" ({exc.context})" if exc.context and exc.problem else ""
             span = _mark_span(self.source, mark) if mark else SourceSpan(self.source)
             raise ModelError(f"YAML syntax error: {problem}{context}", span) from None
+        except RecursionError:
+            raise ModelError("the YAML is nested too deeply",
+                             SourceSpan(self.source, 1, 1)) from None
         except yaml.YAMLError as exc:          # ReaderError: a character YAML refuses
             position = getattr(exc, "position", None)
             span = SourceSpan(self.source)
@@ -193,7 +219,10 @@ class _Document:
             raise ModelError("the file is empty: expected a mapping with name, state, "
                              "modes and initial", self.root_span)
         self.root_span = _mark_span(self.source, node.start_mark)
-        self.value = self._build(node, "", frozenset())
+        try:
+            self.value = self._build(node, "", frozenset())
+        except RecursionError:
+            raise ModelError("the YAML is nested too deeply", self.root_span) from None
         return self
 
     def _error(self, message: str, node: Node, path: str) -> ModelError:
@@ -218,14 +247,16 @@ class _Document:
             self.collections.add(path)
         if isinstance(node, SequenceNode):
             if node.tag != _TAG + "seq":
-                raise self._error(f"unsupported YAML tag {node.tag!r} on a list", node, path)
+                raise self._error(f"unsupported YAML tag {_tag_name(node.tag)} on a list",
+                                  node, path)
             if node.flow_style:
                 self._check_flow_split(node, path)
             return [self._build(item, _join(path, k), active)
                     for k, item in enumerate(node.value)]
         assert isinstance(node, MappingNode)
         if node.tag != _TAG + "map":
-            raise self._error(f"unsupported YAML tag {node.tag!r} on a mapping", node, path)
+            raise self._error(f"unsupported YAML tag {_tag_name(node.tag)} on a mapping",
+                              node, path)
         if node.flow_style:
             self._check_flow_split(node, path)
         result: dict[Any, Any] = {}
@@ -287,8 +318,9 @@ class _Document:
             except ValueError:
                 pass
         else:
-            raise self._error(f"unsupported YAML tag {tag!r}: the format uses plain "
-                              "strings, numbers, booleans, lists and mappings", node, path)
+            raise self._error(f"unsupported YAML tag {_tag_name(tag)}: the format uses "
+                              "plain strings, numbers, booleans, lists and mappings",
+                              node, path)
         raise self._error(f"{text!r} is not a valid {tag[len(_TAG):]}", node, path)
 
     # ------------------------------------------------------------------ the comma trap
@@ -468,15 +500,14 @@ class _Builder:
             return {}
         if not isinstance(value, dict):
             raise self.error(f"{what} must be a mapping (name: value, ...), got "
-                             f"{_yaml_type(value)} {_show(value)}", path)
+                             + _got(value), path)
         return value
 
     def sequence(self, value: Any, path: str, what: str) -> list:
         if value is None:
             return []
         if not isinstance(value, list):
-            raise self.error(f"{what} must be a list, got {_yaml_type(value)} "
-                             f"{_show(value)}", path)
+            raise self.error(f"{what} must be a list, got {_got(value)}", path)
         return value
 
     def check_keys(self, mapping: dict, path: str, allowed, what: str,
@@ -495,16 +526,14 @@ class _Builder:
 
     def string(self, value: Any, path: str, what: str) -> str:
         if not isinstance(value, str):
-            raise self.error(f"{what} must be a string, got {_yaml_type(value)} "
-                             f"{_show(value)} (quote it)", path)
+            raise self.error(f"{what} must be a string, got {_got(value)} (quote it)", path)
         return value
 
     def number(self, value: Any, path: str, what: str, *, integer: bool = False,
                positive: bool = False, allow_inf: bool = False) -> float:
         if isinstance(value, bool) or value is None or \
                 not isinstance(value, (int, float, str)):
-            raise self.error(f"{what} must be a number, got {_yaml_type(value)} "
-                             f"{_show(value)}" +
+            raise self.error(f"{what} must be a number, got {_got(value)}" +
                              ("; booleans are not numbers" if isinstance(value, bool)
                               else ""), path)
         if isinstance(value, str):
@@ -537,7 +566,7 @@ class _Builder:
                              "booleans are not numbers", path)
         if not isinstance(value, (str, int, float)):
             raise self.error(f"expected {what} (text or a number), got "
-                             f"{_yaml_type(value)} {_show(value)}", path)
+                             + _got(value), path)
         if isinstance(value, float) and not math.isfinite(value):
             raise self.error(f"expected {what}, got the non-finite number {value}", path)
         if isinstance(value, str) and not value.strip():
@@ -739,7 +768,7 @@ class _Builder:
                                  path, key=True)
             if not isinstance(body, dict):
                 raise self.error(f"mode {name!r} must be a mapping with at least "
-                                 f"`flow:`, got {_yaml_type(body)} {_show(body)}",
+                                 f"`flow:`, got {_got(body)}",
                                  path, key=True)
             self.check_keys(body, path, MODE_KEYS, f"mode {name!r}", ("flow",))
             flow = self.read_flow(body["flow"], f"{path}.flow", name, state)
@@ -790,7 +819,7 @@ class _Builder:
             path = f"transitions.{k}"
             if not isinstance(item, dict):
                 raise self.error(f"a transition must be a mapping with from, to and "
-                                 f"when, got {_yaml_type(item)} {_show(item)}", path)
+                                 f"when, got {_got(item)}", path)
             self.check_keys(item, path, TRANSITION_KEYS, "a transition",
                             ("from", "to", "when"))
             ends = []
@@ -830,20 +859,29 @@ class _Builder:
     def read_guard(self, value: Any, path: str, has_provided: bool) -> Guard:
         if not isinstance(value, str):
             raise self.error(f"when must be one comparison such as `h <= 0`, got "
-                             f"{_yaml_type(value)} {_show(value)}", path)
+                             + _got(value), path)
         text = value.strip()
         try:
             tree = ast.parse(text, mode="eval").body
         except (SyntaxError, ValueError, RecursionError):
             tree = None
-        rest = "add them to `provided:`" if has_provided else "put them in `provided:`"
+        def segment(node: ast.AST) -> str:
+            return ast.get_source_segment(text, node) or "..."
+
+        def split_advice(first: str, others: list[str]) -> str:
+            more = " and ".join(others)
+            if has_provided:
+                return (f"write `when: {first}` and add `{more}` to `provided:` (joined "
+                        "with `and`)")
+            return f"write `when: {first}` and `provided: {more}`"
+
         if isinstance(tree, ast.BoolOp) and isinstance(tree.op, ast.And):
-            parts = [ast.get_source_segment(text, v) or "..." for v in tree.values]
+            parts = [segment(v) for v in tree.values]
             raise self.error(
                 f"when must be exactly one comparison (the crossing that fires the "
-                f"transition), but {value!r} joins {len(parts)} with `and`: write "
-                f"`when: {parts[0]}` and {rest} (`provided: {' and '.join(parts[1:])}`)",
-                path)
+                f"transition), but {value!r} joins {len(parts)} conditions with `and`; "
+                f"put the rest in `provided:` (checked at the crossing): "
+                f"{split_advice(parts[0], parts[1:])}", path)
         if isinstance(tree, ast.BoolOp):
             raise self.error(f"when must be exactly one comparison, but {value!r} uses "
                              "`or`: write one transition per comparison", path)
@@ -852,9 +890,15 @@ class _Builder:
                              "`not`: write the opposite comparison (e.g. `x >= 1` for "
                              "`not x < 1`)", path)
         if isinstance(tree, ast.Compare) and len(tree.ops) > 1:
-            raise self.error(f"when must be exactly one comparison, but {value!r} chains "
-                             f"{len(tree.ops)}: keep the crossing in `when` and {rest}",
-                             path)
+            operands = [tree.left, *tree.comparators]
+            symbols = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">="}
+            parts = [f"{segment(a)} {symbols.get(type(op), '?')} {segment(b)}"
+                     for a, op, b in zip(operands, tree.ops, operands[1:])]
+            raise self.error(
+                f"when must be exactly one comparison (the crossing that fires the "
+                f"transition), but {value!r} chains {len(parts)}; keep the crossing in "
+                f"`when` and put the rest in `provided:`, e.g. "
+                f"{split_advice(parts[-1], parts[:-1])}", path)
         guard = self.parse(parse_guard, value, path, self.names,
                            "one comparison such as `h <= 0`")
         if not guard.text:
@@ -963,9 +1007,7 @@ class _Builder:
                     raise self.error(f"{path} may only give a distribution per {what}; "
                                      f"{_show(var)}: {why}", _join(path, var), key=True)
             dists: list[tuple[str, Distribution]] = []
-            for var in known:
-                if var not in given:
-                    continue
+            for var in given:                  # file order: the order of the draws
                 item_path = _join(path, var)
                 dist = self.parse(parse_distribution, given[var], item_path, self.names,
                                   "a distribution such as uniform(a, b), normal(mu, "
@@ -998,7 +1040,7 @@ class _Builder:
             path = f"plot.circles.{k}"
             if not isinstance(item, dict):
                 raise self.error(f"a circle must be a mapping {{x, y, r, label}}, got "
-                                 f"{_yaml_type(item)} {_show(item)}", path)
+                                 + _got(item), path)
             self.check_keys(item, path, CIRCLE_KEYS, "a circle", ("x", "y", "r"))
             coords = []
             for key in ("x", "y", "r"):

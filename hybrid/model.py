@@ -225,11 +225,17 @@ class HybridAutomaton:
     # ----------------------------------------------------------------- algebra
     def expand(self, expr: sympy.Basic) -> sympy.Basic:
         """``expr`` with every let replaced by its definition (recursively)."""
-        # Lets are acyclic and ordered, so substituting from last to first leaves
-        # no let symbol behind.
-        for name, definition in reversed(self.lets):
-            expr = expr.subs(symbol(name), definition)
-        return expr
+        return expr.xreplace(self.expanded_lets())
+
+    def expanded_lets(self) -> dict[sympy.Symbol, sympy.Basic]:
+        """Each let symbol to its definition with earlier lets expanded."""
+        # Lets are acyclic and ordered: expanding each in file order with the ones
+        # before it leaves no let symbol behind.  xreplace is structural (and much
+        # faster than subs), which is all a definition needs.
+        done: dict[sympy.Symbol, sympy.Basic] = {}
+        for name, definition in self.lets:
+            done[symbol(name)] = definition.xreplace(done)
+        return done
 
     def substitute_parameters(self, expr: sympy.Basic) -> sympy.Basic:
         """``expr`` with every parameter replaced by its numeric value."""

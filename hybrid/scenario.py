@@ -29,13 +29,16 @@ class ScenarioDraw:
     state: np.ndarray
 
 
-def _draw(dist: Distribution, rng: np.random.Generator, values: dict) -> float:
-    args = [float(sympy.N(a.subs(values))) for a in dist.args]
-    if dist.kind == "uniform":
+def _numeric_args(dist: Distribution, values: dict) -> tuple[float, ...]:
+    return tuple(float(sympy.N(a.xreplace(values))) for a in dist.args)
+
+
+def _draw(kind: str, args: tuple[float, ...], rng: np.random.Generator) -> float:
+    if kind == "uniform":
         return float(rng.uniform(args[0], args[1]))
-    if dist.kind == "normal":
+    if kind == "normal":
         return float(rng.normal(args[0], args[1]))
-    if dist.kind == "choice":
+    if kind == "choice":
         return float(args[int(rng.integers(len(args)))])
     return float(args[0])
 
@@ -60,12 +63,15 @@ def sample_scenario(model: HybridAutomaton | CompiledAutomaton,
     nominal = {symbol(k): v for k, v in a.parameter_dict.items()}
     drawn = {name: np.empty(n) for name, _ in a.scenario.parameters}
     state_draws = {name: np.empty(n) for name, _ in a.scenario.state}
+    # Distribution arguments are expressions of the nominal parameters: once.
+    plan = [(drawn[name], d.kind, _numeric_args(d, nominal))
+            for name, d in a.scenario.parameters]
+    plan += [(state_draws[name], d.kind, _numeric_args(d, nominal))
+             for name, d in a.scenario.state]
     for r, seed in enumerate(seeds):
         rng = np.random.default_rng(seed)
-        for name, dist in a.scenario.parameters:
-            drawn[name][r] = _draw(dist, rng, nominal)
-        for name, dist in a.scenario.state:
-            state_draws[name][r] = _draw(dist, rng, nominal)
+        for out, kind, args in plan:
+            out[r] = _draw(kind, args, rng)
     P = compiled.parameter_matrix(n, drawn or None)
     X = compiled.initial_state(P)
     for name, values in state_draws.items():

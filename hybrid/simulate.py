@@ -36,6 +36,13 @@ from .trace import STATUS_CODES, BatchResult, Jump, Segment, Status, Trace
 GUARD_BAND = 1e-9
 #: Relative machine-precision floor of a step (below it: ``step_underflow``).
 STEP_FLOOR = 16 * np.finfo(float).eps
+#: A run whose step-size controller keeps choosing steps below
+#: max(SMALL_STEP * (1 + |t|), SMALL_STEP_OF_HORIZON * horizon) for more than
+#: MAX_SMALL_STEPS accepted steps in a row is crawling across a discontinuity of its
+#: flow (e.g. sign(x) at x = 0) or is too stiff: it stops with step_underflow.
+SMALL_STEP = 1e-9
+SMALL_STEP_OF_HORIZON = 1e-7
+MAX_SMALL_STEPS = 1000
 RUNNING = -1
 RECORD_LEVELS = ("dense", "steps", "jumps")
 _CODE = {s: k for k, s in enumerate(STATUS_CODES)}
@@ -103,7 +110,9 @@ def simulate(model: HybridAutomaton | CompiledAutomaton, *, n: int | None = None
     mode0 = a.mode_index(initial_mode or a.initial.mode)
     run = _Run(compiled, settings, horizon, record, X, R, P,
                np.full(n, mode0, dtype=int))
-    run.execute()
+    # NaN and overflow are statuses of the run (non_finite), not warnings.
+    with np.errstate(all="ignore"):
+        run.execute()
     return run.result(seeds)
 
 
@@ -129,6 +138,7 @@ class _Run:
         self.instant_t = np.full(n, np.nan)
         self.instant_log: dict[int, list[int]] = {}
         self.band_rate = np.zeros(n)   # |dg/dt| of the guard just taken, per run
+        self.small_steps = np.zeros(n, dtype=int)
         self.t_start = self.t.copy()
         self.X_start, self.R_start, self.mode_start = X.copy(), R.copy(), mode.copy()
         # Recorded steps: arrays per accepted batch step; jumps likewise.
@@ -137,16 +147,25 @@ class _Run:
 
     # ------------------------------------------------------------ functions
     def _rhs(self, idx: np.ndarray):
-        """Right-hand side for runs ``idx`` (their modes fixed during a step)."""
+        """Right-hand side for runs ``idx`` (their modes fixed during a step).
+
+        When ``idx`` is sorted by mode (as :meth:`_advance` arranges) each mode's runs
+        are one slice, so the stages work on views instead of gathered copies.
+        """
         modes = self.mode[idx]
         R, P = self.R[:, idx], self.P[:, idx]
         flows = self.c.flows
-        present = np.unique(modes)
-        if len(present) == 1:
-            f = flows[present[0]]
+        if modes.size == 0 or modes[0] == modes[-1] and np.all(modes == modes[0]):
+            f = flows[modes[0]] if modes.size else flows[0]
             return lambda t, Y: f(t, Y, R, P)
-        groups = [(q, np.nonzero(modes == q)[0]) for q in present]
-        groups = [(flows[q], g, R[:, g], P[:, g]) for q, g in groups]
+        if np.all(modes[1:] >= modes[:-1]):
+            cuts = np.flatnonzero(np.diff(modes)) + 1
+            bounds = np.concatenate([[0], cuts, [modes.size]])
+            groups = [(flows[modes[a]], slice(a, b), R[:, a:b], P[:, a:b])
+                      for a, b in zip(bounds[:-1], bounds[1:])]
+        else:
+            groups = [(flows[q], g, R[:, g], P[:, g]) for q in np.unique(modes)
+                      for g in [np.flatnonzero(modes == q)]]
 
         def rhs(t: np.ndarray, Y: np.ndarray) -> np.ndarray:
             out = np.empty_like(Y)
@@ -167,7 +186,7 @@ class _Run:
             act = np.nonzero(self.status == RUNNING)[0]
             if act.size == 0:
                 break
-            self._advance(act)
+            self._advance(act[np.argsort(self.mode[act], kind="stable")])
 
     def _start_flow(self, idx: np.ndarray, new_step: bool) -> None:
         """Derivative (and, if ``new_step``, a starting step) after entry into a mode."""
@@ -228,14 +247,13 @@ class _Run:
             th = np.repeat(events.SAMPLES[:, None], loc.size, axis=1)           # (S, nl)
             Ys = rk.dense_state(y0[:, loc], Q[:, loc], h[loc], th)             # (S, d, nl)
             ts = t0[loc][None, :] + th * h[loc][None, :]
-            Xf = Ys.transpose(1, 0, 2).reshape(y0.shape[0], S * loc.size)
-            tf = ts.ravel()
-            Rf = np.tile(self.R[:, idx[loc]], (1, S))
-            Pf = np.tile(self.P[:, idx[loc]], (1, S))
+            Xs = Ys.transpose(1, 0, 2)                                        # (d, S, nl)
+            Rs = self.R[:, idx[loc]][:, None, :]
+            Ps = self.P[:, idx[loc]][:, None, :]
             ctx = _DenseContext(self, idx[loc], t0[loc], y0[:, loc], Q[:, loc], h[loc])
             for k in trs:
-                g = self.c.guards[k](tf, Xf, Rf, Pf).reshape(S, loc.size)
-                rate = self.c.guard_rates[k](tf, Xf, Rf, Pf).reshape(S, loc.size)
+                g = self.c.guards[k](ts, Xs, Rs, Ps)
+                rate = self.c.guard_rates[k](ts, Xs, Rs, Ps)
                 strict = np.full(loc.size, self.c.strict[k])
                 theta = events.first_crossing(
                     g, rate, strict, lambda sel, k=k: ctx.subset(sel).guard(k), tol[loc])
@@ -246,7 +264,7 @@ class _Run:
                 cand.append((k, local, theta[hit]))
                 theta_event[local] = np.minimum(theta_event[local], theta[hit])
             if inv is not None:
-                ok = inv(tf, Xf, Rf, Pf).reshape(S, loc.size)
+                ok = inv(ts, Xs, Rs, Ps)
                 bad = ~ok[1:]
                 has = bad.any(axis=0)
                 if has.any():
@@ -270,6 +288,16 @@ class _Run:
         at_horizon = full & (h >= (self.horizon - t0) * (1 - 1e-14))
         t_end = np.where(at_horizon, self.horizon, t_end)
         self._record_steps(idx, t0, h, cut, y0, Q, y_end)
+        small = full & (h < np.maximum(SMALL_STEP * (1 + np.abs(t0)),
+                                       SMALL_STEP_OF_HORIZON * self.horizon))
+        self.small_steps[idx] = np.where(small, self.small_steps[idx] + 1, 0)
+        for k in np.nonzero(self.small_steps[idx] > MAX_SMALL_STEPS)[0]:
+            i = idx[k]
+            self._stop(i, Status.STEP_UNDERFLOW,
+                       f"{MAX_SMALL_STEPS} steps in a row shorter than "
+                       f"{SMALL_STEP_OF_HORIZON:g} x horizon in mode {self._mode_name(i)} "
+                       f"at t={t_end[k]:.12g}: the flow is discontinuous there (sign, "
+                       f"abs, where?) or too stiff")
         self.t[idx] = t_end
         self.X[:, idx] = y_end
         self.F[:, idx] = f1

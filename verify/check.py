@@ -1,14 +1,525 @@
-"""Placeholder: simulates the initial run and reports its status (replaced by the
-analyzers' report)."""
+"""``verify check``: run the analyzers a file's ``checks`` section asks for.
+
+The section is validated here (unknown keys with a did-you-mean, wrong types and
+values: :class:`hybrid.ModelError` naming file, line and field -> exit status 2).
+Monte-Carlo checks that use the same runs (same first seed and horizon) share one
+campaign (:mod:`verify.campaign`): each consumes the first ``samples`` runs.  A file
+without a ``checks`` section runs the defaults: lyapunov when a mode has a Lyapunov
+candidate, zeno over the simulation horizon, and mlf when the file also has a
+scenario (docs/checks.md).
+"""
 from __future__ import annotations
 
-import sys
+__all__ = ["CHECK_NAMES", "Plan", "plan_checks", "run_checks", "main", "replay_commands"]
 
-from hybrid import load, simulate
+import difflib
+import math
+import multiprocessing
+import shlex
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Mapping
+
+from hybrid import CompiledAutomaton, HybridAutomaton, ModelError, compile_automaton, load
+from hybrid.expr import parse_guard
+
+from . import convergence as _conv
+from . import mlf as _mlf
+from . import zeno as _zeno
+from .campaign import run_campaign
+from .report import Report, UnavailableResult
+from .stats import SPRT
+
+CHECK_NAMES = ("lyapunov", "mlf", "zeno", "convergence")
+
+#: Option keys of each check (lyapunov's own are validated by verify.lyapunov).
+MLF_KEYS = ("samples", "horizon", "seed", "confidence", "modes", "relax", "rtol", "atol",
+            "per_step", "sprt")
+SPRT_KEYS = ("target", "indifference", "alpha", "beta")
+ZENO_KEYS = ("samples", "horizon", "seed", "window", "min_jumps", "structural")
+CONVERGENCE_KEYS = ("mode", "target", "samples", "horizon", "seed", "domain",
+                    "go_to_goal")
+GO_TO_GOAL_KEYS = ("distance", "heading", "vmax", "k2", "k3")
+#: Run the lyapunov analyzer in a helper process while the campaigns simulate.
+LYAPUNOV_IN_BACKGROUND = True
+#: Defaults (DESIGN.md): samples per Monte-Carlo check.
+DEFAULT_SAMPLES = {"mlf": 1000, "zeno": 1, "convergence": 200}
+
+
+# ------------------------------------------------------------------ validation
+class _Section:
+    """Typed reads of one ``checks.<name>`` mapping, errors with file:line."""
+
+    def __init__(self, automaton: HybridAutomaton, path: str, raw: Any,
+                 keys: tuple[str, ...]):
+        self.a, self.path = automaton, path
+        if raw is None:
+            raw = {}
+        if not isinstance(raw, Mapping):
+            raise self.error(f"expected a mapping of options ({', '.join(keys)}), got "
+                             f"{_kind(raw)}", "")
+        for key in raw:
+            if key not in keys:
+                hint = difflib.get_close_matches(str(key), keys, n=1)
+                tip = f"; did you mean {hint[0]!r}?" if hint else ""
+                raise self.error(f"unknown option {key!r}{tip} (options: "
+                                 f"{', '.join(keys)})", str(key))
+        self.raw = raw
+
+    def error(self, message: str, key: str) -> ModelError:
+        field_ = f"{self.path}.{key}" if key else self.path
+        return ModelError(message, self.a.span(field_), field_)
+
+    def has(self, key: str) -> bool:
+        return key in self.raw and self.raw[key] is not None
+
+    def integer(self, key: str, default: int, minimum: int | None = None) -> int:
+        if not self.has(key):
+            return default
+        v = self.raw[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or \
+                (isinstance(v, float) and not v.is_integer()):
+            raise self.error(f"expected an integer, got {_kind(v)} {v!r}", key)
+        v = int(v)
+        if minimum is not None and v < minimum:
+            raise self.error(f"expected an integer >= {minimum}, got {v}", key)
+        return v
+
+    def number(self, key: str, default: float | None, *, low: float | None = None,
+               high: float | None = None, open_low: bool = False,
+               open_high: bool = False) -> float | None:
+        if not self.has(key):
+            return default
+        v = self.raw[key]
+        if isinstance(v, str):
+            try:
+                v = float(v)          # YAML 1.1 reads 1e-6 as a string
+            except ValueError:
+                raise self.error(f"expected a number, got the text {v!r}", key) from None
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise self.error(f"expected a finite number, got {_kind(v)} {v!r}", key)
+        v = float(v)
+        if low is not None and (v < low or (open_low and v == low)):
+            raise self.error(f"expected a number {'>' if open_low else '>='} {low:g}, "
+                             f"got {v:g}", key)
+        if high is not None and (v > high or (open_high and v == high)):
+            raise self.error(f"expected a number {'<' if open_high else '<='} {high:g}, "
+                             f"got {v:g}", key)
+        return v
+
+    def boolean(self, key: str, default: bool) -> bool:
+        if not self.has(key):
+            return default
+        v = self.raw[key]
+        if not isinstance(v, bool):
+            raise self.error(f"expected true or false, got {_kind(v)} {v!r}", key)
+        return v
+
+    def text(self, key: str, default: str | None = None) -> str | None:
+        if not self.has(key):
+            return default
+        v = self.raw[key]
+        if isinstance(v, bool) or not isinstance(v, (str, int, float)):
+            raise self.error(f"expected a text, got {_kind(v)}", key)
+        return str(v)
+
+    def mode_list(self, key: str, default: tuple[str, ...], need_lyapunov: bool
+                  ) -> tuple[str, ...]:
+        if not self.has(key):
+            return default
+        v = self.raw[key]
+        if isinstance(v, str):
+            v = [v]
+        if not isinstance(v, (list, tuple)) or not v:
+            raise self.error("expected a list of mode names, e.g. [q1, q2]", key)
+        out = []
+        for name in v:
+            out.append(self.mode_name(str(name), key, need_lyapunov))
+        return tuple(out)
+
+    def mode_name(self, name: str, key: str, need_lyapunov: bool = False) -> str:
+        modes = self.a.mode_names
+        if name not in modes:
+            hint = difflib.get_close_matches(name, modes, n=1)
+            tip = f"; did you mean {hint[0]!r}?" if hint else ""
+            raise self.error(f"no mode named {name!r}{tip} (modes: {', '.join(modes)})",
+                             key)
+        if need_lyapunov and self.a.mode(name).lyapunov is None:
+            raise self.error(f"mode {name!r} has no lyapunov candidate (modes with one: "
+                             f"{', '.join(_lyapunov_modes(self.a)) or 'none'})", key)
+        return name
+
+    def sub(self, key: str, keys: tuple[str, ...]) -> "_Section | None":
+        if not self.has(key):
+            return None
+        return _Section(self.a, f"{self.path}.{key}", self.raw[key], keys)
+
+
+def _kind(v: Any) -> str:
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, Mapping):
+        return "a mapping"
+    if isinstance(v, (list, tuple)):
+        return "a list"
+    if isinstance(v, str):
+        return "a text"
+    if isinstance(v, (int, float)):
+        return "a number"
+    return type(v).__name__
+
+
+def _lyapunov_modes(a: HybridAutomaton) -> tuple[str, ...]:
+    return tuple(m.name for m in a.modes if m.lyapunov is not None)
+
+
+# ------------------------------------------------------------------ the plan
+@dataclass(frozen=True)
+class Plan:
+    """What ``verify check`` will run: options per check (None: not run)."""
+
+    lyapunov: bool
+    mlf: _mlf.MLFOptions | None
+    zeno: _zeno.ZenoOptions | None
+    convergence: _conv.ConvergenceOptions | None
+    names: tuple[str, ...]
+    defaults_used: bool = False
+
+
+def _parse_only(only: str | None) -> tuple[str, ...] | None:
+    from .cli import UsageError
+    if only is None:
+        return None
+    names = tuple(s.strip() for s in only.split(",") if s.strip())
+    if not names:
+        raise UsageError(f"--only {only!r}: expected a comma-separated list of "
+                         f"{', '.join(CHECK_NAMES)}")
+    for n in names:
+        if n not in CHECK_NAMES:
+            hint = difflib.get_close_matches(n, CHECK_NAMES, n=1)
+            tip = f"; did you mean {hint[0]!r}?" if hint else ""
+            raise UsageError(f"--only: unknown check {n!r}{tip} (checks: "
+                             f"{', '.join(CHECK_NAMES)})")
+    return tuple(dict.fromkeys(names))
+
+
+def plan_checks(a: HybridAutomaton, *, only: str | None = None, samples: int | None = None,
+                seed: int | None = None) -> Plan:
+    """Validate ``a.checks`` and decide what to run.
+
+    Parameters
+    ----------
+    a : HybridAutomaton
+    only : "--only" text (comma-separated check names) or None.
+    samples, seed : command-line overrides of every Monte-Carlo check's options.
+
+    Raises
+    ------
+    ModelError
+        A bad ``checks`` section (names the field and line).
+    verify.cli.UsageError
+        A bad ``--only``.
+    """
+    checks = dict(a.checks or {})
+    for key in checks:
+        if key not in CHECK_NAMES:
+            hint = difflib.get_close_matches(str(key), CHECK_NAMES, n=1)
+            tip = f"; did you mean {hint[0]!r}?" if hint else ""
+            raise ModelError(f"unknown check {key!r}{tip} (checks: "
+                             f"{', '.join(CHECK_NAMES)})", a.span(f"checks.{key}"),
+                             f"checks.{key}")
+    selected = _parse_only(only)
+    defaults_used = not checks
+    if selected is None:
+        if checks:
+            selected = tuple(n for n in CHECK_NAMES if n in checks)
+        else:
+            lyap = bool(_lyapunov_modes(a))
+            selected = tuple(n for n, on in (("lyapunov", lyap), ("mlf", lyap and not
+                                                                   a.scenario.empty),
+                                              ("zeno", True)) if on)
+    horizon0 = a.simulation.horizon
+    mlf = zeno = conv = None
+    if "mlf" in selected:
+        s = _Section(a, "checks.mlf", checks.get("mlf"), MLF_KEYS)
+        modes = _lyapunov_modes(a)
+        mlf_modes = s.mode_list("modes", modes, need_lyapunov=True)
+        if not mlf_modes:
+            raise ModelError("the mlf check needs modes with a lyapunov candidate; no "
+                             "mode has one", a.span("checks.mlf"), "checks.mlf")
+        sp = s.sub("sprt", SPRT_KEYS)
+        sprt = None
+        if sp is not None:
+            if not sp.has("target"):
+                raise sp.error("sprt needs a target probability, e.g. {target: 0.01}", "")
+            target = sp.number("target", None, low=0, high=1, open_low=True,
+                               open_high=True)
+            try:
+                sprt = SPRT(target=target,
+                            indifference=sp.number("indifference", None, low=0,
+                                                   open_low=True),
+                            alpha=sp.number("alpha", 0.05, low=0, high=0.5,
+                                            open_low=True, open_high=True),
+                            beta=sp.number("beta", 0.05, low=0, high=0.5, open_low=True,
+                                           open_high=True))
+            except ValueError as exc:
+                raise sp.error(str(exc), "") from None
+        mlf = _mlf.MLFOptions(
+            modes=mlf_modes,
+            samples=samples or s.integer("samples", DEFAULT_SAMPLES["mlf"], 1),
+            horizon=s.number("horizon", horizon0, low=0, open_low=True),
+            seed=seed if seed is not None else s.integer("seed", 0),
+            confidence=s.number("confidence", 0.95, low=0, high=1, open_low=True,
+                                open_high=True),
+            relax=s.number("relax", 0.0, low=0),
+            rtol=s.number("rtol", _mlf.RTOL_CHECK, low=0),
+            atol=s.number("atol", _mlf.ATOL_CHECK, low=0),
+            per_step=s.integer("per_step", _mlf.PER_STEP, 1), sprt=sprt)
+        if a.scenario.empty:
+            mlf = replace(mlf, samples=1)
+    if "zeno" in selected:
+        s = _Section(a, "checks.zeno", checks.get("zeno"), ZENO_KEYS)
+        zeno = _zeno.ZenoOptions(
+            samples=samples or s.integer("samples", DEFAULT_SAMPLES["zeno"], 1),
+            horizon=s.number("horizon", horizon0, low=0, open_low=True),
+            seed=seed if seed is not None else s.integer("seed", 0),
+            window=s.number("window", None, low=0, open_low=True),
+            min_jumps=s.integer("min_jumps", _zeno.CHATTER_JUMPS, 3),
+            structural=s.boolean("structural", True))
+        if a.scenario.empty:
+            zeno = replace(zeno, samples=1)
+    if "convergence" in selected:
+        s = _Section(a, "checks.convergence", checks.get("convergence"),
+                     CONVERGENCE_KEYS)
+        if not s.has("mode") or not s.has("target"):
+            raise s.error("the convergence check needs a mode and a target, e.g. "
+                          "{mode: GG, target: \"d <= dmin\"}", "")
+        mode = s.mode_name(s.text("mode"), "mode")
+        target = s.text("target")
+        try:
+            parse_guard(target, a.symbols)
+        except Exception as exc:  # noqa: BLE001 - the expression error's own message
+            raise s.error(f"target {target!r}: {exc} (expected one comparison, e.g. "
+                          f"\"d <= dmin\")", "target") from None
+        domain = None
+        if s.has("domain"):
+            raw = s.raw["domain"]
+            if not isinstance(raw, Mapping):
+                raise s.error("expected a mapping name: [low, high]", "domain")
+            items = []
+            known = set(a.state) | set(a.registers) | set(a.parameter_names)
+            for name, rng in raw.items():
+                if name not in known:
+                    hint = difflib.get_close_matches(str(name), sorted(known), n=1)
+                    tip = f"; did you mean {hint[0]!r}?" if hint else ""
+                    raise s.error(f"unknown name {name!r}{tip}", f"domain.{name}")
+                if (not isinstance(rng, (list, tuple)) or len(rng) != 2
+                        or any(isinstance(x, bool) or not isinstance(x, (int, float))
+                               for x in rng) or rng[0] > rng[1]):
+                    raise s.error("expected [low, high] with low <= high",
+                                  f"domain.{name}")
+                items.append((str(name), float(rng[0]), float(rng[1])))
+            domain = tuple(items)
+        gtg = s.sub("go_to_goal", GO_TO_GOAL_KEYS)
+        names = ConvergenceDefaults
+        if gtg is not None:
+            names = tuple(gtg.text(k, d) for k, d in zip(GO_TO_GOAL_KEYS,
+                                                         ConvergenceDefaults))
+        conv = _conv.ConvergenceOptions(
+            mode=mode, target=target,
+            samples=samples or s.integer("samples", DEFAULT_SAMPLES["convergence"], 1),
+            horizon=s.number("horizon", horizon0, low=0, open_low=True),
+            seed=seed if seed is not None else s.integer("seed", 0),
+            domain=domain, go_to_goal=names)
+        if a.scenario.empty:
+            conv = replace(conv, samples=1)
+    return Plan(lyapunov="lyapunov" in selected, mlf=mlf, zeno=zeno, convergence=conv,
+                names=selected, defaults_used=defaults_used)
+
+
+ConvergenceDefaults = _conv.ConvergenceOptions(mode="", target="").go_to_goal
+
+
+# ------------------------------------------------------------------ running
+def replay_commands(path: str, overrides: Mapping[str, float], seed: int | None,
+                    horizon: float) -> dict[str, str]:
+    """The commands that replay one run: its trace and its plot."""
+    sets = "".join(f" --set {shlex.quote(f'{k}={v:g}')}" for k, v in overrides.items())
+    where = shlex.quote(path)
+    seed_text = f" --seed {seed}" if seed is not None else ""
+    tail = f"{seed_text} --horizon {horizon:g}{sets}"
+    return {"simulate": f"verify simulate {where}{tail}",
+            "plot": f"verify plot {where}{tail}"}
+
+
+def _lyapunov_analyzer():
+    """(lyapunov_options, check_lyapunov) or None when verify.lyapunov is missing."""
+    try:
+        from . import lyapunov as _lyap  # noqa: PLC0415 - written by another engineer
+        return _lyap.lyapunov_options, _lyap.check_lyapunov
+    except ImportError:
+        return None
+
+
+_UNAVAILABLE = ("analyzer not available (verify.lyapunov could not be imported)")
+
+
+def _lyapunov_results(a: HybridAutomaton, options: Any) -> tuple:
+    analyzer = _lyapunov_analyzer()
+    if analyzer is None:
+        return (UnavailableResult("lyapunov", _UNAVAILABLE),)
+    try:
+        return tuple(analyzer[1](a, options))
+    except ModelError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - reported, not hidden
+        return (UnavailableResult("lyapunov", f"analyzer failed: "
+                                  f"{type(exc).__name__}: {exc}"),)
+
+
+_BACKGROUND: dict[str, Any] = {}
+
+
+def _background_job() -> tuple:
+    return _lyapunov_results(_BACKGROUND["automaton"], _BACKGROUND["options"])
+
+
+class _Lyapunov:
+    """The lyapunov check, run in a forked helper process while the campaigns run
+    (it needs no simulation); in this process when fork is unavailable or the
+    results cannot be sent back."""
+
+    def __init__(self, a: HybridAutomaton, background: bool):
+        self.a = a
+        analyzer = _lyapunov_analyzer()
+        self.options = analyzer[0](a) if analyzer else None   # ModelError -> exit 2
+        self.pool = self.future = None
+        self.results = None
+        if analyzer is None:
+            self.results = (UnavailableResult("lyapunov", _UNAVAILABLE),)
+        elif background and "fork" in multiprocessing.get_all_start_methods():
+            _BACKGROUND.update(automaton=a, options=self.options)
+            ctx = multiprocessing.get_context("fork")
+            self.pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx)
+            self.future = self.pool.submit(_background_job)
+
+    def collect(self) -> tuple:
+        if self.results is not None:
+            return self.results
+        if self.future is not None:
+            try:
+                self.results = self.future.result()
+            except ModelError:
+                raise
+            except Exception:  # noqa: BLE001 - e.g. unpicklable results: run here
+                self.results = None
+            finally:
+                self.pool.shutdown(wait=True)
+                _BACKGROUND.clear()
+        if self.results is None:
+            self.results = _lyapunov_results(self.a, self.options)
+        return self.results
+
+
+def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
+               overrides: Mapping[str, float] | None = None, workers: int = 1,
+               progress: bool | None = None,
+               compiled: CompiledAutomaton | None = None) -> Report:
+    """Run the planned checks and assemble the report.
+
+    Parameters
+    ----------
+    a : HybridAutomaton (with ``--set`` applied)
+    plan : Plan
+    path, overrides : the file and ``--set`` values (replay commands, workers).
+    workers : local processes for the campaigns.
+    progress : progress bar on stderr (None: when stderr is a terminal).
+    """
+    t_start = time.perf_counter()
+    overrides = dict(overrides or {})
+    compiled = compiled or compile_automaton(a)
+    results = []
+    lyap = _Lyapunov(a, LYAPUNOV_IN_BACKGROUND) if plan.lyapunov else None
+    consumers: list[tuple[str, Any, Any]] = []
+    if plan.mlf is not None:
+        consumers.append(("mlf", _mlf.MLFConsumer(plan.mlf), plan.mlf))
+    if plan.zeno is not None:
+        consumers.append(("zeno", _zeno.ZenoConsumer(plan.zeno), plan.zeno))
+    if plan.convergence is not None:
+        consumers.append(("convergence", _conv.ConvergenceConsumer(plan.convergence),
+                          plan.convergence))
+    # Group consumers by the runs they use: (first seed, horizon).
+    scenario = not a.scenario.empty
+    groups: dict[tuple, list] = {}
+    for name, consumer, opts in consumers:
+        key = (opts.seed if scenario else None, opts.horizon)
+        groups.setdefault(key, []).append((name, consumer, opts))
+    records: dict[str, tuple] = {}
+    campaign_seconds: dict[str, float] = {}
+    campaigns = []
+    for (seed, horizon), members in groups.items():
+        label = "verify check " + "+".join(m[0] for m in members)
+        res = run_campaign(compiled, [m[1] for m in members], seed=seed, horizon=horizon,
+                           workers=workers, path=path or None, overrides=overrides,
+                           progress=progress, label=label)
+        for (name, _, _), recs in zip(members, res.records):
+            records[name] = recs
+            campaign_seconds[name] = res.seconds
+        campaigns.append({"checks": [m[0] for m in members], "runs": res.runs,
+                          "seed": seed, "horizon": horizon, "record": res.record,
+                          "seconds": res.seconds, "workers": res.workers})
+
+    def replay_for(horizon):
+        return lambda s: replay_commands(path or a.source, overrides, s, horizon)
+
+    if plan.mlf is not None:
+        t0 = time.perf_counter()
+        r = _mlf.summarize(records["mlf"], plan.mlf if scenario else
+                           replace(plan.mlf, seed=None), replay=replay_for(plan.mlf.horizon))
+        results.append(("mlf", (replace(r, seconds=campaign_seconds["mlf"]
+                                        + time.perf_counter() - t0),)))
+    if plan.zeno is not None:
+        t0 = time.perf_counter()
+        structural = (_zeno.structural_check(compiled, records["zeno"])
+                      if plan.zeno.structural else None)
+        r = _zeno.summarize(records["zeno"], plan.zeno, structural=structural,
+                            replay=replay_for(plan.zeno.horizon))
+        results.append(("zeno", (replace(r, seconds=campaign_seconds["zeno"]
+                                         + time.perf_counter() - t0),)))
+    if plan.convergence is not None:
+        r = _conv.summarize(a, records["convergence"], plan.convergence,
+                            replay=replay_for(plan.convergence.horizon),
+                            seconds=campaign_seconds["convergence"])
+        results.append(("convergence", (r,)))
+    if lyap is not None:
+        results.append(("lyapunov", lyap.collect()))
+    order = {n: k for k, n in enumerate(CHECK_NAMES)}
+    flat = tuple(r for _, rs in sorted(results, key=lambda x: order[x[0]]) for r in rs)
+    notes = ()
+    if plan.defaults_used:
+        notes = ("the file has no checks section: ran the defaults ("
+                 + ", ".join(plan.names) + "; see docs/checks.md)",)
+    return Report(automaton=a.name, results=flat, source=path or a.source,
+                  campaigns=tuple(campaigns), seconds=time.perf_counter() - t_start,
+                  notes=notes)
 
 
 def main(args) -> int:
-    automaton = load(args.file)
-    trace = simulate(automaton).trace(0)
-    print(f"{automaton.name}: {trace.status.value}, {trace.n_jumps} jumps")
-    return 0 if trace.status.value == "horizon" else 1
+    """``verify check`` (called by :mod:`verify.cli` with its argparse namespace)."""
+    from .cli import EXIT_USAGE, _parse_set, write_atomically
+    overrides = _parse_set(args.set)
+    automaton = load(args.file, overrides=overrides)
+    plan = plan_checks(automaton, only=args.only, samples=args.samples, seed=args.seed)
+    report = run_checks(automaton, plan, path=args.file, overrides=overrides,
+                        workers=args.workers or 1,
+                        progress=False if args.quiet else None)
+    fmt = getattr(args, "format", "text") or "text"
+    text = {"text": report.to_text, "markdown": report.to_markdown,
+            "json": report.to_json}[fmt]()
+    sys.stdout.write(text)
+    sys.stdout.flush()
+    if getattr(args, "out", None):
+        write_atomically(args.out, text.encode())
+    return report.exit_code if report.exit_code in (0, 1, 3) else EXIT_USAGE

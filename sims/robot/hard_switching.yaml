@@ -142,9 +142,6 @@ checks:
         oy: [0.4, 0.4]
         Ri: [1.3, 1.3]
         dir: [1, 1]
-    equilibrium:
-      y: 0
-      theta: 0
   mlf:
     samples: 200
     horizon: 40
@@ -160,6 +157,6 @@ plot:
   xy: [x, y]
   circles:
     - {x: ox1, y: oy1, r: r1, label: obstacle 1}
-    - {x: ox1, y: oy1, r: R1, label: influence circle 1 (R1)}
+    - {x: ox1, y: oy1, r: R1}            # influence circle R1
     - {x: ox2, y: oy2, r: r2, label: obstacle 2}
-    - {x: ox2, y: oy2, r: R2, label: influence circle 2 (R2)}
+    - {x: ox2, y: oy2, r: R2}            # influence circle R2

@@ -210,15 +210,12 @@ checks:
         x: [9, 14]
         y: [-2, 2]
         theta: [-3.14, 3.14]
-        xt: [12.263, 12.263]
+        xt: [12.265, 12.265]
         yt: [0, 0]
       GO:
         x: [12, 12.5]
         y: [-0.05, 0.05]
         theta: [-3, 3]
-    equilibrium:
-      y: 0
-      theta: 0
   mlf:
     samples: 1000
     horizon: 40
@@ -239,6 +236,6 @@ plot:
   xy: [x, y]
   circles:
     - {x: ox1, y: oy1, r: r1, label: obstacle 1}
-    - {x: ox1, y: oy1, r: R1, label: influence circle 1 (R1)}
+    - {x: ox1, y: oy1, r: R1}            # influence circle R1
     - {x: ox2, y: oy2, r: r2, label: obstacle 2}
-    - {x: ox2, y: oy2, r: R2, label: influence circle 2 (R2)}
+    - {x: ox2, y: oy2, r: R2}            # influence circle R2

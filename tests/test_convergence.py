@@ -1,0 +1,164 @@
+"""verify.convergence: observed times, the go-to-goal bound, rate proofs."""
+import math
+import os
+
+import numpy as np
+import pytest
+import sympy
+from mpmath import iv
+from scipy.integrate import solve_ivp
+
+from hybrid import compile_automaton, load, simulate_scenario
+from hybrid.expr import sinc, wrap
+from verify import convergence as conv
+from verify.convergence import (ConvergenceOptions, check_convergence, go_to_goal_bound,
+                                go_to_goal_exact, interval_eval, paper_bound, prove_rate)
+
+DATA = os.path.join(os.path.dirname(__file__), "data")
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+THREE_MODE = os.path.join(ROOT, "sims", "robot", "three_mode.yaml")
+
+
+def closed_loop_time(d0, th0, df, vmax, k2, k3):
+    """Integrate eqs. (6)-(7) numerically until d = df."""
+    def rhs(t, y):
+        d, th = y
+        return [-vmax * d * math.cos(th) ** 2 / (1 + d), -k2 * math.tanh(k3 * th)]
+    hit = lambda t, y: y[0] - df  # noqa: E731
+    hit.terminal = True
+    sol = solve_ivp(rhs, (0, 200), [d0, th0], events=hit, rtol=1e-11, atol=1e-13)
+    return sol.t_events[0][0]
+
+
+@pytest.mark.parametrize("d0", [0.3, 1.0, 2.0, 5.0])
+@pytest.mark.parametrize("th0", [0.0, 0.3, -1.2, 1.5707, 2.5, -math.pi])
+def test_go_to_goal_bound_is_above_the_exact_time(d0, th0):
+    args = (d0, th0, 0.05, 1.5, 1.5, 5.0)
+    exact = go_to_goal_exact(*args)
+    assert exact == pytest.approx(closed_loop_time(*args), rel=1e-7, abs=1e-9)
+    bound, th_star = go_to_goal_bound(*args)
+    assert bound >= exact
+    assert 0 < th_star < math.pi / 2
+    # Monotone in |thR(0)| and d0: the a-priori bound covers every entry.
+    assert go_to_goal_bound(d0, math.pi, *args[2:])[0] >= bound
+    assert go_to_goal_bound(d0 * 1.5, th0, *args[2:])[0] >= bound
+
+
+def test_paper_bound_formula():
+    total, parts = paper_bound(2.0, 1.0, 0.05, 1.5, 1.5, 5.0)
+    eps1 = 1 - math.tanh(5.0 * math.radians(10))
+    eps2 = 1 - math.cos(math.radians(1)) ** 2
+    dt1 = (1.0 - math.radians(10)) / (1.5 * (1 - eps1)) + math.log(10) / (1.5 * 5.0)
+    dt2 = (math.log(2 / 0.05) + 2 - 0.05) / (1.5 * (1 - eps2))
+    assert parts["eps1"] == pytest.approx(eps1) and parts["eps2"] == pytest.approx(eps2)
+    assert total == pytest.approx(dt1 + dt2)
+    assert go_to_goal_exact(2.0, 1.0, 0.05, 1.5, 1.5, 5.0) < total
+
+
+X, Y = sympy.symbols("x y", real=True)
+EXPRESSIONS = [X**2 - 3*X*Y + 1, sympy.sin(X) * sympy.cos(Y), sympy.tanh(3*X) * X,
+               sympy.exp(-X**2) / (1 + Y**2), sympy.atan2(Y, X + 5), sympy.Abs(X - Y),
+               sympy.sqrt(X**2 + Y**2 + 1), wrap(X + 4), sinc(X), sympy.atan(X*Y),
+               sympy.Max(X, Y) - sympy.Min(X, 2*Y), sympy.sinh(X) - sympy.cosh(Y),
+               sympy.Piecewise((X, X > 0), (Y**2, True)), sympy.Rational(1, 3) * X**3]
+
+
+@pytest.mark.parametrize("expr", EXPRESSIONS, ids=str)
+def test_interval_evaluation_encloses_the_function(expr):
+    rng = np.random.default_rng(1)
+    f = sympy.lambdify([X, Y], expr, modules=[{"wrap": lambda a: np.pi - np.mod(
+        np.pi - a, 2 * np.pi), "sinc": lambda a: np.sinc(a / np.pi)}, "numpy"])
+    for _ in range(20):
+        lo = rng.uniform(-2, 2, 2)
+        hi = lo + rng.uniform(0, 1.5, 2)
+        box = {X: iv.mpf([lo[0], hi[0]]), Y: iv.mpf([lo[1], hi[1]])}
+        enc = interval_eval(expr, box)
+        xs = rng.uniform(lo[0], hi[0], 50)
+        ys = rng.uniform(lo[1], hi[1], 50)
+        vals = np.broadcast_to(f(xs, ys), (50,))
+        assert np.all(vals >= float(enc.a) - 1e-12) and np.all(vals <= float(enc.b) + 1e-12)
+
+
+def test_prove_rate_proves_and_refutes():
+    box = {X: (-2.0, 2.0), Y: (-1.0, 1.0)}
+    ok, boxes, _ = prove_rate(-X**2 - Y**2 - sympy.Rational(1, 10), X + 3, box)
+    assert ok and boxes >= 1
+    # x*tanh(3x) >= 0: needs splitting at 0 (dependency problem), then proven.
+    ok, boxes, _ = prove_rate(-X * sympy.tanh(3 * X), sympy.Integer(1), {X: (-1.0, 1.0)})
+    assert ok and boxes > 1
+    ok, _, why = prove_rate(X - sympy.Rational(1, 2), sympy.Integer(1), {X: (0.0, 1.0)})
+    assert not ok and why.startswith("counterexample")
+    # Only where H > 0: x - 1/2 <= 0 wherever x < 1/2.
+    ok, _, _ = prove_rate(X - sympy.Rational(1, 2), sympy.Rational(1, 2) - X,
+                          {X: (0.0, 1.0)})
+    assert ok
+
+
+def robot_result(n=20):
+    c = compile_automaton(load(THREE_MODE))
+    traces = simulate_scenario(c, range(n), horizon=40, record="steps").traces()
+    return check_convergence(c, traces, ConvergenceOptions(
+        mode="GG", target="d <= dmin", samples=n, horizon=40))
+
+
+def test_robot_go_to_goal_bound_is_never_below_an_observed_time():
+    r = robot_result()
+    assert r.verdict == "pass" and r.bound_kind == "certified"
+    assert r.entries == 40 and r.reached == 40          # two obstacles per run
+    assert r.observed_max <= r.bound
+    g = r.go_to_goal
+    assert "proven symbolically" in g["identities"]
+    assert g["observed_vs_exact_max_error"] < 1e-6       # simulator vs closed form
+    assert g["a_priori"]["bound"] >= r.bound
+    assert set(g["paper_epsilons"]) >= {"eps1", "eps2"}
+    d = r.to_dict()
+    assert d["check"] == "convergence" and d["mode"] == "GG"
+
+
+def decay(n=15, **kw):
+    c = compile_automaton(load(os.path.join(DATA, "checks_decay.yaml")))
+    traces = simulate_scenario(c, range(n), horizon=20).traces()
+    return c, traces, check_convergence(c, traces, ConvergenceOptions(
+        mode="decay", samples=n, horizon=20, **kw))
+
+
+def test_decay_observed_times_are_exact_and_the_bound_is_proven():
+    c, traces, r = decay(target="x <= xf")
+    assert r.verdict == "pass" and r.bound_kind == "certified"
+    # Observed times equal the closed form ln(x0/xf)/k.
+    expected = [math.log(tr.segments[0].x[0][0] / 0.1) / tr.parameters[0] for tr in traces]
+    assert r.observed_max == pytest.approx(max(expected), rel=1e-7)
+    used = r.rate["used"][0]
+    assert used["proven"] and used["kind"] == "exponential"
+    assert r.bound >= r.observed_max
+
+
+def test_lyapunov_sublevel_target_uses_the_exponential_rate():
+    c, traces, r = decay(target="x**2/2 <= 0.005")
+    assert r.verdict == "pass"
+    kinds = {(u["function"], u["kind"]) for u in r.rate["candidates"] if u["proven"]}
+    assert ("x**2/2", "exponential") in kinds or ("V_decay", "exponential") in kinds
+
+
+def test_without_a_proof_the_bound_is_an_unproven_estimate(monkeypatch):
+    monkeypatch.setattr(conv, "prove_rate", lambda *a, **k: (False, 0, "forced"))
+    c, traces, r = decay(target="x <= xf")
+    assert r.bound_kind == "unproven estimate" and r.verdict == "unknown"
+
+
+def test_thermostat_heating_time_is_certified():
+    c = compile_automaton(load(os.path.join(DATA, "checks_thermostat.yaml")))
+    traces = simulate_scenario(c, range(5), horizon=50).traces()
+    r = check_convergence(c, traces, ConvergenceOptions(mode="heat", target="T >= Thigh",
+                                                        samples=5, horizon=50))
+    assert r.verdict == "pass" and r.bound_kind == "certified"
+    assert 0 < r.observed_max <= r.bound
+
+
+def test_no_entry_is_unknown():
+    c, traces, r = decay(target="x <= xf", mode="done") if False else (None, None, None)
+    c = compile_automaton(load(os.path.join(DATA, "checks_decay.yaml")))
+    traces = simulate_scenario(c, range(2), horizon=1).traces()
+    r = check_convergence(c, traces, ConvergenceOptions(mode="done", target="x <= 0",
+                                                        samples=2, horizon=1))
+    assert r.entries == 0 and r.verdict == "unknown"

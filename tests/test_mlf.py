@@ -1,0 +1,167 @@
+"""verify.mlf and verify.campaign: Branicky's MLF condition by Monte-Carlo."""
+import functools
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from hybrid import compile_automaton, load, loads, sample_scenario, simulate, \
+    simulate_scenario
+from verify import cli
+from verify.campaign import draw_scenario, run_campaign
+from verify.mlf import MLFConsumer, MLFOptions, MLFRun, Violation, check_run, summarize
+from verify.stats import SPRT, clopper_pearson_upper
+
+DATA = os.path.join(os.path.dirname(__file__), "data")
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+STABLE = os.path.join(DATA, "checks_linear_mlf.yaml")
+UNSTABLE = os.path.join(DATA, "checks_linear_unstable.yaml")
+THREE_MODE = os.path.join(ROOT, "sims", "robot", "three_mode.yaml")
+HARD = os.path.join(ROOT, "sims", "robot", "hard_switching.yaml")
+
+
+@functools.lru_cache(maxsize=None)
+def compiled_of(path):
+    return compile_automaton(load(path))
+
+
+def campaign(path, options, **kw):
+    compiled = compiled_of(path)
+    res = run_campaign(compiled, [MLFConsumer(options)], seed=options.seed,
+                       horizon=options.horizon, path=path, progress=False, **kw)
+    return compiled, res, summarize(res.records[0], options)
+
+
+def test_stable_switched_linear_system_passes_with_the_exact_bound():
+    opts = MLFOptions(modes=("q1", "q2"), samples=100, horizon=20)
+    _, res, r = campaign(STABLE, opts)
+    assert r.verdict == "pass" and r.violations == 0 and r.incomplete == 0
+    assert r.samples == 100 and res.runs == 100
+    assert r.violation_probability_upper == pytest.approx(1 - 0.05 ** (1 / 100))
+    assert r.switch_ins > 100 * 5        # ~9 switches per run: the condition was used
+    assert r.first_violation is None
+
+
+def test_sign_switched_system_fails_and_the_seed_replays_the_failure(capsys):
+    opts = MLFOptions(modes=("q1", "q2"), samples=20, horizon=20, seed=100)
+    compiled, res, r = campaign(UNSTABLE, opts)
+    assert r.verdict == "fail" and r.violations == 20
+    fv = r.first_violation
+    assert fv["seed"] == 100 and fv["kind"] == "switch_in" and fv["value"] > fv["limit"]
+    assert r.violation_probability_upper == 1.0
+    # Replay the run from its seed alone, as `verify simulate FILE --seed S` does.
+    again = check_run(compiled, simulate_scenario(compiled, [fv["seed"]],
+                                                  horizon=20).trace(0), opts)
+    assert again.violation.t == fv["t"] and again.violation.value == fv["value"]
+    # ... and through the command line: the same jumps.
+    assert cli.main(["simulate", UNSTABLE, "--seed", str(fv["seed"]), "--horizon",
+                     "20"]) == 0
+    replay = json.loads(capsys.readouterr().out)
+    t_switch = [j["t"] for j in replay["jumps"] if j["to"] == fv["mode"]]
+    assert fv["t"] in t_switch
+    assert replay["seed"] == fv["seed"]
+
+
+def test_results_do_not_depend_on_chunks_or_workers():
+    opts = MLFOptions(modes=("q1", "q2"), samples=24, horizon=20, seed=3)
+    _, a, ra = campaign(UNSTABLE, opts)
+    _, b, rb = campaign(UNSTABLE, opts, chunk=5, workers=2)
+    assert a.records == b.records and b.workers == 2
+    assert ra.to_dict() | {"seconds": 0} == rb.to_dict() | {"seconds": 0}
+
+
+def test_fast_scenario_draws_equal_hybrid_scenario():
+    compiled = compile_automaton(load(os.path.join(DATA, "thermostat.yaml")))
+    seeds = [0, 1, 7, 12345]
+    fast, ref = draw_scenario(compiled, seeds), sample_scenario(compiled, seeds)
+    assert np.array_equal(fast.state, ref.state)
+    assert fast.parameters.keys() == ref.parameters.keys()
+    for k in fast.parameters:
+        assert np.array_equal(fast.parameters[k], ref.parameters[k])
+
+
+GROWING = """
+name: growing
+state: [x]
+modes:
+  up:
+    flow: {x: 0.1*x}
+    lyapunov: x**2
+initial: {mode: up, state: {x: 1}}
+simulation: {horizon: 1}
+"""
+
+
+def test_decrease_violation_reports_time_and_values():
+    c = compile_automaton(loads(GROWING))
+    run = check_run(c, simulate(c).trace(0), MLFOptions(modes=("up",), horizon=1))
+    v = run.violation
+    assert v.kind == "decrease" and v.reference == pytest.approx(1.0)
+    assert 0 < v.t < 0.1 and v.value > v.limit
+
+
+def test_small_rises_within_tolerance_are_not_violations():
+    c = compile_automaton(loads(GROWING.replace("0.1*x", "1e-9*x")))
+    run = check_run(c, simulate(c).trace(0), MLFOptions(modes=("up",), horizon=1))
+    assert run.violation is None
+
+
+def test_relaxation_decides_the_paper_robot_switch_ins():
+    """The robot's GG -> TT gate opens at V_TT <= max(V_TT(t_k-1), delta): with relax 0
+    a run whose V_TT started below delta violates Branicky's condition; with relax =
+    delta (the file's) it does not."""
+    strict = MLFOptions(modes=("TT",), samples=10, horizon=40, seed=0, relax=0.0)
+    _, _, r0 = campaign(THREE_MODE, strict)
+    assert r0.verdict == "fail" and r0.first_violation["seed"] == 5
+    assert r0.first_violation["value"] == pytest.approx(0.01, rel=1e-6)
+    relaxed = MLFOptions(modes=("TT",), samples=10, horizon=40, seed=0, relax=0.01)
+    _, _, r1 = campaign(THREE_MODE, relaxed)
+    assert r1.verdict == "pass"
+
+
+@pytest.mark.slow
+def test_robot_three_mode_passes_and_hard_switching_fails():
+    _, _, ok = campaign(THREE_MODE, MLFOptions(modes=("TT",), samples=100, horizon=40,
+                                               relax=0.01))
+    assert ok.verdict == "pass" and ok.violations == 0
+    _, _, bad = campaign(HARD, MLFOptions(modes=("TT",), samples=20, horizon=40,
+                                          relax=0.01))
+    assert bad.verdict == "fail" and bad.violations == 20
+    assert bad.first_violation["kind"] == "switch_in"
+
+
+def test_sequential_test_stops_early_and_reproducibly():
+    sprt = SPRT(target=0.05)
+    opts = MLFOptions(modes=("q1", "q2"), samples=500, horizon=20, sprt=sprt)
+    low, _ = sprt.bounds
+    predicted = math.ceil(low / math.log((1 - sprt.p1) / (1 - sprt.p0)))
+    _, res, r = campaign(STABLE, opts, chunk=20)
+    assert r.verdict == "pass" and r.samples == predicted < 500
+    assert r.sprt["decision"] == "below_target" and r.sprt["runs"] == predicted
+    assert res.runs < 500                  # the campaign itself stopped
+    _, res2, r2 = campaign(STABLE, opts, chunk=25, workers=2)
+    assert r2.samples == predicted and res2.records == res.records
+
+
+def _run(seed, violation=False, status="horizon"):
+    v = Violation(seed, seed, "q", "switch_in", 1.0, 2.0, 0.0, 1.0, 1.0) if violation \
+        else None
+    return MLFRun(seed, seed, status, "", 1.0, v, 2, 10)
+
+
+def test_incomplete_runs_leave_the_verdict_unknown():
+    opts = MLFOptions(modes=("q",), samples=10)
+    runs = [_run(s) for s in range(8)] + [_run(8, status="zeno_instant"),
+                                          _run(9, status="non_finite")]
+    r = summarize(runs, opts)
+    assert r.verdict == "unknown" and r.violations == 0 and r.incomplete == 2
+    assert r.incomplete_statuses == {"zeno_instant": 1, "non_finite": 1}
+    assert r.first_incomplete["seed"] == 8
+    assert r.violation_probability_upper == pytest.approx(clopper_pearson_upper(0, 10))
+    assert r.incomplete_or_violation_upper == pytest.approx(clopper_pearson_upper(2, 10))
+    runs[3] = _run(3, violation=True)
+    r = summarize(runs, opts, replay=lambda s: {"simulate": f"sim {s}", "plot": f"p {s}"})
+    assert r.verdict == "fail" and r.first_violation["seed"] == 3
+    assert r.first_violation["replay"]["simulate"] == "sim 3"

@@ -1,0 +1,381 @@
+"""Monte-Carlo campaigns: chunks of runs on the batch simulator, local workers.
+
+A campaign simulates runs ``seed, seed + 1, ..., seed + samples - 1`` of the file's
+``scenario`` (run ``s`` draws from ``numpy.random.default_rng(s)``, see
+:mod:`hybrid.scenario`; ``verify simulate FILE --seed s`` replays it), in chunks of
+:data:`CHUNK_RUNS` runs, each chunk one call of the batch simulator.  After a chunk is
+simulated, every *consumer* (an analyzer's per-run check, e.g. the MLF condition)
+turns each run's trace into a small picklable record and the traces are dropped, so
+memory is bounded by one chunk whatever the number of runs.
+
+Runs are independent of the chunk they are simulated in (the batch simulator keeps
+per-run steps), and records are merged in seed order, so results do not depend on
+the chunk size or on ``workers``.  A consumer may stop early (sequential testing):
+it sees its records in seed order after each chunk and says how many to keep.
+
+The scenario is drawn by :func:`draw_scenario`, which makes exactly the draws of
+:func:`hybrid.scenario.sample_scenario` (same generator calls in the same order) but
+evaluates the distributions' arguments once per campaign instead of once per run;
+the first run of every chunk is compared with ``sample_scenario`` and the chunk falls
+back to it on any difference.
+"""
+from __future__ import annotations
+
+__all__ = ["CHUNK_RUNS", "Consumer", "CampaignResult", "Progress", "draw_scenario",
+           "run_campaign", "simulate_chunk"]
+
+import math
+import multiprocessing
+import os
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, replace
+from typing import Any, Callable, Protocol, Sequence
+
+import numpy as np
+import sympy
+
+from hybrid import CompiledAutomaton, load, compile_automaton, simulate
+from hybrid.model import symbol
+from hybrid.scenario import ScenarioDraw, sample_scenario
+
+#: Runs per call of the batch simulator (bounds memory: dense output of one chunk).
+CHUNK_RUNS = 500
+#: Chunks in flight per worker (look-ahead; small so that early stopping is cheap).
+IN_FLIGHT_PER_WORKER = 2
+#: Minimum seconds between two redraws of the progress bar.
+PROGRESS_INTERVAL = 0.2
+
+
+class Consumer(Protocol):
+    """A per-run analysis of a campaign (picklable: it is sent to the workers).
+
+    ``samples`` runs (the first of the campaign) are analysed; ``record`` is the
+    simulator's record level the analysis needs ("dense", "steps" or "jumps").
+    """
+
+    name: str
+    samples: int
+    record: str
+
+    def analyze(self, compiled: CompiledAutomaton, trace) -> Any: ...
+
+    def keep(self, records: Sequence[Any]) -> int | None:
+        """None to go on; else the number of records (in seed order) to keep and stop."""
+
+
+_RECORD_ORDER = {"jumps": 0, "steps": 1, "dense": 2}
+
+
+# ---------------------------------------------------------------- scenario draws
+def _distribution_args(compiled: CompiledAutomaton) -> tuple[list, list]:
+    a = compiled.automaton
+    nominal = {symbol(k): v for k, v in a.parameter_dict.items()}
+
+    def args(dist):
+        return (dist.kind, [float(sympy.N(x.subs(nominal))) for x in dist.args])
+    return ([(name, *args(d)) for name, d in a.scenario.parameters],
+            [(name, *args(d)) for name, d in a.scenario.state])
+
+
+def _one(kind: str, args: list[float], rng: np.random.Generator) -> float:
+    if kind == "uniform":
+        return float(rng.uniform(args[0], args[1]))
+    if kind == "normal":
+        return float(rng.normal(args[0], args[1]))
+    if kind == "choice":
+        return float(args[int(rng.integers(len(args)))])
+    return float(args[0])
+
+
+def draw_scenario(compiled: CompiledAutomaton, seeds: Sequence[int],
+                  _cache: dict | None = None) -> ScenarioDraw:
+    """The draws of :func:`hybrid.scenario.sample_scenario` for ``seeds``, fast.
+
+    Parameters
+    ----------
+    compiled : CompiledAutomaton
+    seeds : sequence of int, one per run
+
+    Returns
+    -------
+    ScenarioDraw
+        ``parameters`` name -> (n,), ``state`` (n, d), ``seeds``.
+    """
+    a = compiled.automaton
+    key = id(compiled)
+    if _cache is not None and key in _cache:
+        pars, states = _cache[key]
+    else:
+        pars, states = _distribution_args(compiled)
+        if _cache is not None:
+            _cache[key] = (pars, states)
+    seeds = tuple(int(s) for s in seeds)
+    n = len(seeds)
+    drawn = {name: np.empty(n) for name, _, _ in pars}
+    state_draws = {name: np.empty(n) for name, _, _ in states}
+    for r, seed in enumerate(seeds):
+        rng = np.random.default_rng(seed)
+        for name, kind, args in pars:
+            drawn[name][r] = _one(kind, args, rng)
+        for name, kind, args in states:
+            state_draws[name][r] = _one(kind, args, rng)
+    P = compiled.parameter_matrix(n, drawn or None)
+    X = compiled.initial_state(P)
+    for name, values in state_draws.items():
+        X[a.state.index(name)] = values
+    return ScenarioDraw(seeds=seeds, parameters=drawn, state=X.T.copy())
+
+
+def _same_draw(x: ScenarioDraw, y: ScenarioDraw) -> bool:
+    if not np.array_equal(x.state, y.state):
+        return False
+    return all(np.array_equal(x.parameters[k], y.parameters.get(k))
+               for k in x.parameters) and set(x.parameters) == set(y.parameters)
+
+
+_ARGS_CACHE: dict = {}
+
+
+def simulate_chunk(compiled: CompiledAutomaton, seeds: Sequence[int] | None,
+                   horizon: float, record: str):
+    """Simulate one chunk: the scenario runs of ``seeds``, or the nominal run (None).
+
+    Returns the :class:`hybrid.BatchResult` (as :func:`hybrid.simulate_scenario`).
+    """
+    if seeds is None:
+        return simulate(compiled, horizon=horizon, record=record)
+    draw = draw_scenario(compiled, seeds, _ARGS_CACHE)
+    if seeds:
+        reference = sample_scenario(compiled, list(seeds[:1]))
+        head = ScenarioDraw(seeds=draw.seeds[:1],
+                            parameters={k: v[:1] for k, v in draw.parameters.items()},
+                            state=draw.state[:1])
+        if not _same_draw(head, reference):
+            draw = sample_scenario(compiled, seeds)
+    return simulate(compiled, initial_state=draw.state, parameters=draw.parameters,
+                    seeds=draw.seeds, horizon=horizon, record=record)
+
+
+# ---------------------------------------------------------------- chunks
+def _chunk_task(compiled: CompiledAutomaton, offset: int, seeds: tuple[int, ...] | None,
+                horizon: float, record: str, consumers: Sequence[Consumer]
+                ) -> tuple[list[list[Any]], float]:
+    """Simulate one chunk and apply each consumer to the runs it needs."""
+    t0 = time.perf_counter()
+    result = simulate_chunk(compiled, seeds, horizon, record)
+    out: list[list[Any]] = []
+    for consumer in consumers:
+        need = max(0, min(len(result), consumer.samples - offset))
+        # Index runs in the whole campaign, not in the chunk.
+        out.append([consumer.analyze(compiled, replace(result.trace(i), index=offset + i))
+                    for i in range(need)])
+    return out, time.perf_counter() - t0
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _worker_init(path: str | None, overrides: tuple, inherit: bool) -> None:
+    if inherit and "compiled" in _WORKER:
+        return
+    automaton = load(path, overrides=dict(overrides) or None)
+    _WORKER["compiled"] = compile_automaton(automaton)
+
+
+def _worker_task(offset, seeds, horizon, record, consumers):
+    return _chunk_task(_WORKER["compiled"], offset, seeds, horizon, record, consumers)
+
+
+# ---------------------------------------------------------------- progress
+class Progress:
+    """A progress bar on stderr: silent unless stderr is a terminal and not quiet."""
+
+    def __init__(self, total: int, label: str, enabled: bool | None = None,
+                 stream=None):
+        self.stream = stream or sys.stderr
+        if enabled is None:
+            enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.enabled = enabled and total > 0
+        self.total, self.label = total, label
+        self.start = time.perf_counter()
+        self.last = 0.0
+        self.done = 0
+
+    def update(self, done: int) -> None:
+        self.done = done
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if now - self.last < PROGRESS_INTERVAL and done < self.total:
+            return
+        self.last = now
+        width = 30
+        fill = int(width * done / self.total)
+        elapsed = now - self.start
+        rate = done / elapsed if elapsed > 0 else 0.0
+        eta = (self.total - done) / rate if rate > 0 else math.inf
+        eta_text = f", {eta:.0f} s left" if math.isfinite(eta) and done < self.total else ""
+        self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (width - fill)}] "
+                          f"{done}/{self.total} runs, {elapsed:.1f} s{eta_text}  ")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.stream.write("\r" + " " * 78 + "\r")
+            self.stream.flush()
+
+
+# ---------------------------------------------------------------- campaign
+@dataclass(frozen=True)
+class CampaignResult:
+    """Records per consumer (seed order), runs simulated, wall seconds, workers."""
+
+    records: tuple[tuple[Any, ...], ...]
+    runs: int
+    seconds: float
+    workers: int
+    seed: int | None
+    horizon: float
+    record: str
+
+
+def run_campaign(compiled: CompiledAutomaton, consumers: Sequence[Consumer], *,
+                 seed: int | None, horizon: float, workers: int = 1,
+                 chunk: int = CHUNK_RUNS, path: str | None = None,
+                 overrides: dict[str, float] | None = None,
+                 progress: bool | None = None, label: str = "verify check"
+                 ) -> CampaignResult:
+    """Simulate the runs the consumers need and collect their per-run records.
+
+    Parameters
+    ----------
+    compiled : CompiledAutomaton
+    consumers : sequence of Consumer
+        Each analyses the first ``consumer.samples`` runs (or fewer if it stops).
+    seed : int or None
+        First run seed; None: the single nominal run (files without a scenario).
+    horizon : float
+        Simulated time per run [s].
+    workers : int
+        Local processes (1: in this process).  The result does not depend on it.
+    chunk : int
+        Runs per simulator call.
+    path, overrides : str, dict
+        The file and ``--set`` values, for workers that cannot inherit the compiled
+        automaton (platforms without ``fork``).
+    progress : bool or None
+        Draw a progress bar on stderr (None: only when stderr is a terminal).
+
+    Returns
+    -------
+    CampaignResult
+    """
+    t_start = time.perf_counter()
+    consumers = list(consumers)
+    total = 1 if seed is None else max((c.samples for c in consumers), default=0)
+    record = max((c.record for c in consumers), key=_RECORD_ORDER.__getitem__,
+                 default="jumps")
+    chunk = max(1, int(chunk))
+    starts = list(range(0, total, chunk))
+    records: list[list[Any]] = [[] for _ in consumers]
+    active = [True] * len(consumers)
+    bar = Progress(total, label, progress)
+
+    def seeds_of(start):
+        if seed is None:
+            return None
+        return tuple(range(seed + start, seed + min(total, start + chunk)))
+
+    def absorb(start, parts) -> None:
+        for k, (consumer, part) in enumerate(zip(consumers, parts)):
+            if not active[k]:
+                continue
+            records[k].extend(part)
+            keep = consumer.keep(records[k]) if hasattr(consumer, "keep") else None
+            if keep is not None:
+                del records[k][keep:]
+                active[k] = False
+            elif len(records[k]) >= consumer.samples:
+                active[k] = False
+
+    def wanted(start) -> list[Consumer]:
+        # Consumers that still need runs of this chunk (others get samples=0 there).
+        return [c if active[k] and c.samples > start else _Skip(c)
+                for k, c in enumerate(consumers)]
+
+    done_runs = 0
+    use_pool = workers > 1 and len(starts) > 1
+    try:
+        if not use_pool:
+            for start in starts:
+                if not any(active):
+                    break
+                parts, _ = _chunk_task(compiled, start, seeds_of(start), horizon, record,
+                                       wanted(start))
+                done_runs += len(seeds_of(start) or (0,))
+                absorb(start, parts)
+                bar.update(done_runs)
+        else:
+            done_runs = _pooled(compiled, starts, seeds_of, horizon, record, wanted,
+                                absorb, active, workers, path, overrides, bar)
+    finally:
+        bar.close()
+    return CampaignResult(records=tuple(tuple(r) for r in records), runs=done_runs,
+                          seconds=time.perf_counter() - t_start,
+                          workers=workers if use_pool else 1, seed=seed,
+                          horizon=horizon, record=record)
+
+
+@dataclass(frozen=True)
+class _Skip:
+    """A consumer that needs no run of a chunk."""
+
+    inner: Any
+    samples: int = 0
+    record: str = "jumps"
+
+    def analyze(self, compiled, trace):  # pragma: no cover - never called
+        raise AssertionError
+
+
+def _pooled(compiled, starts, seeds_of, horizon, record, wanted, absorb, active,
+            workers, path, overrides, bar) -> int:
+    methods = multiprocessing.get_all_start_methods()
+    inherit = "fork" in methods
+    if not inherit and path is None:
+        raise ValueError("workers > 1 need the automaton's file path on this platform")
+    ctx = multiprocessing.get_context("fork" if inherit else "spawn")
+    if inherit:
+        _WORKER["compiled"] = compiled      # children inherit it (no re-load)
+    done_runs = 0
+    results: dict[int, list] = {}
+    pending = {}
+    queue = list(starts)
+    next_start = 0          # index into starts of the next chunk to absorb
+    limit = max(1, workers * IN_FLIGHT_PER_WORKER)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                             initializer=_worker_init,
+                             initargs=(path, tuple(sorted((overrides or {}).items())),
+                                       inherit)) as pool:
+        while next_start < len(starts) and any(active):
+            while queue and len(pending) < limit:
+                start = queue.pop(0)
+                fut = pool.submit(_worker_task, start, seeds_of(start), horizon, record,
+                                  wanted(start))
+                pending[fut] = start
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                start = pending.pop(fut)
+                results[start] = fut.result()[0]
+                done_runs += len(seeds_of(start) or (0,))
+                bar.update(done_runs)
+            while next_start < len(starts) and starts[next_start] in results:
+                absorb(starts[next_start], results.pop(starts[next_start]))
+                next_start += 1
+        for fut in pending:
+            fut.cancel()
+    if inherit:
+        _WORKER.pop("compiled", None)
+    return done_runs

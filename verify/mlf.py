@@ -1,0 +1,411 @@
+"""Branicky's multiple-Lyapunov-function (MLF) condition, by Monte-Carlo.
+
+For every listed mode q with candidate V_q, along every run:
+
+1. **decrease** -- V_q does not increase while q is active: on each flow segment in q,
+   V_q is evaluated on the simulator's dense output (``per_step`` points per step)
+   and a violation is a rise above the running minimum by more than
+   ``tol(V) = rtol * (1 + |V|) + atol`` (defaults :data:`RTOL_CHECK`,
+   :data:`ATOL_CHECK`);
+2. **switch-in** -- at each switch into q (every jump whose target is q, and the start
+   of the run when q is the initial mode), V_q(t_k) <= max(V_q(t_{k-1}), relax) + tol,
+   t_{k-1} the previous switch into q (DESIGN.md's relaxation; relax = 0 is Branicky's
+   condition).  Values at a switch use the state and registers just after the jump.
+
+The campaign draws ``samples`` runs from the file's ``scenario`` (seeds ``seed``, ``seed
++ 1``, ...; run s is replayed by ``verify simulate FILE --seed s``).  With k violating
+runs out of N, the exact one-sided Clopper-Pearson bound (:mod:`verify.stats`) bounds
+the probability that a run drawn from the scenario violates the condition.
+
+Runs that end before the horizon (``zeno_instant``, ``max_jumps``, ``non_finite``,
+``invariant_violated``, ``step_underflow``) are *incomplete*: the part simulated is
+checked (a violation there counts as a violation); an incomplete run without a
+violation is not a violation but leaves the question open, so the verdict is
+"unknown" unless some run violated the condition.  The report gives, beside the bound
+on violations, the bound on "violation or incomplete".  Under sequential testing
+(SPRT) incomplete runs count as violations (conservative).
+"""
+from __future__ import annotations
+
+__all__ = ["MLFOptions", "Violation", "MLFRun", "MLFResult", "MLFConsumer",
+           "check_run", "summarize", "RTOL_CHECK", "ATOL_CHECK", "PER_STEP"]
+
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from hybrid import CompiledAutomaton, Status, Trace
+
+from .stats import SPRT, SPRTDecision, clopper_pearson_upper, sprt_decide
+
+#: Relative tolerance of the decrease and switch-in tests (on 1 + |V|).
+RTOL_CHECK = 1e-6
+#: Absolute tolerance of the decrease and switch-in tests.
+ATOL_CHECK = 1e-9
+#: Points per integrator step where V is evaluated on the dense output.
+PER_STEP = 4
+
+
+@dataclass(frozen=True)
+class MLFOptions:
+    """Options of the MLF check (``checks.mlf`` of the file; see docs/checks.md).
+
+    modes : names of the modes whose V is checked; samples : runs; horizon : s;
+    seed : first run seed; confidence : level of the Clopper-Pearson bound;
+    relax : delta of the relaxed switch-in condition; rtol, atol : tolerances of the
+    tests; per_step : dense-output points per step; sprt : sequential test or None.
+    """
+
+    modes: tuple[str, ...]
+    samples: int = 1000
+    horizon: float = 10.0
+    seed: int = 0
+    confidence: float = 0.95
+    relax: float = 0.0
+    rtol: float = RTOL_CHECK
+    atol: float = ATOL_CHECK
+    per_step: int = PER_STEP
+    sprt: SPRT | None = None
+
+
+@dataclass(frozen=True)
+class Violation:
+    """The first violation in a run.
+
+    kind : "decrease" (V rose while the mode was active), "switch_in" (V at a switch
+    into the mode above its value at the previous switch in, relaxed), or
+    "non_finite" (V not a finite number); t, value : where and what V was;
+    t_reference, reference : the value it is compared with (running minimum, or the
+    previous switch-in value); limit : the largest allowed value there.
+    """
+
+    seed: int | None
+    run: int
+    mode: str
+    kind: str
+    t: float
+    value: float
+    t_reference: float
+    reference: float
+    limit: float
+
+    def to_dict(self) -> dict:
+        return {"seed": self.seed, "mode": self.mode, "kind": self.kind, "t": self.t,
+                "value": self.value, "t_reference": self.t_reference,
+                "reference": self.reference, "limit": self.limit}
+
+    def describe(self) -> str:
+        if self.kind == "decrease":
+            return (f"V_{self.mode} rose while {self.mode} was active: "
+                    f"{self.reference:.6g} at t={self.t_reference:.6g} s, "
+                    f"{self.value:.6g} at t={self.t:.6g} s")
+        if self.kind == "switch_in":
+            return (f"V_{self.mode} at the switch into {self.mode} at "
+                    f"t={self.t:.6g} s is {self.value:.6g} > max(previous "
+                    f"{self.reference:.6g} at t={self.t_reference:.6g} s, relax)")
+        return f"V_{self.mode} is not finite at t={self.t:.6g} s"
+
+
+@dataclass(frozen=True)
+class MLFRun:
+    """Per-run record: status, the first violation (or None), counts checked."""
+
+    seed: int | None
+    run: int
+    status: str
+    message: str
+    t_final: float
+    violation: Violation | None
+    switch_ins: int
+    points: int
+
+    @property
+    def complete(self) -> bool:
+        return self.status == Status.HORIZON.value
+
+
+def _tol(v: np.ndarray, rtol: float, atol: float) -> np.ndarray:
+    return rtol * (1.0 + np.abs(v)) + atol
+
+
+def _mode_points(trace: Trace, mode: str, per_step: int):
+    """Samples of all segments in ``mode``: t (k,), X (d,k), R (m,k), segment id (k,)."""
+    ts, xs, rs, ids = [], [], [], []
+    for k, seg in enumerate(trace.segments):
+        if seg.mode != mode:
+            continue
+        t, x = seg.sample(per_step)
+        ts.append(t)
+        xs.append(x)
+        rs.append(np.repeat(seg.registers.reshape(1, -1), len(t), axis=0))
+        ids.append(np.full(len(t), k))
+    if not ts:
+        return None
+    return (np.concatenate(ts), np.concatenate(xs).T, np.concatenate(rs).T,
+            np.concatenate(ids))
+
+
+def _check_mode(compiled: CompiledAutomaton, trace: Trace, mode: str,
+                options: MLFOptions) -> tuple[Violation | None, int, int]:
+    q = compiled.automaton.mode_index(mode)
+    fn = compiled.lyapunov[q]
+    pts = _mode_points(trace, mode, options.per_step)
+    if fn is None or pts is None:
+        return None, 0, 0
+    t, X, R, ids = pts
+    P = np.repeat(np.asarray(trace.parameters, float).reshape(-1, 1), len(t), axis=1)
+    V = np.asarray(fn(t, X, R, P), float)
+    found: list[Violation] = []
+
+    def violation(kind, i, ref_t, ref, limit):
+        found.append(Violation(trace.seed, trace.index, mode, kind, float(t[i]),
+                               float(V[i]), float(ref_t), float(ref), float(limit)))
+
+    bad = ~np.isfinite(V)
+    if bad.any():
+        i = int(np.argmax(bad))
+        violation("non_finite", i, t[i], np.nan, np.nan)
+    # Decrease along each segment: rise above the running minimum.
+    starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
+    ends = np.r_[starts[1:], len(t)]
+    for s, e in zip(starts, ends):
+        if e - s < 2:
+            continue
+        seg_v = V[s:e]
+        if not np.all(np.isfinite(seg_v)):
+            continue
+        low = np.minimum.accumulate(seg_v)
+        rise = seg_v - low > _tol(low, options.rtol, options.atol)
+        if rise.any():
+            i = int(np.argmax(rise))
+            j = int(np.argmin(seg_v[:i + 1]))
+            violation("decrease", s + i, t[s + j], low[i],
+                      low[i] + _tol(low[i], options.rtol, options.atol))
+    # Switch-in values: the first point of every segment in the mode.
+    entries = starts
+    for prev, cur in zip(entries[:-1], entries[1:]):
+        ref = V[prev]
+        limit = max(ref, options.relax) + _tol(np.float64(max(ref, options.relax)),
+                                              options.rtol, options.atol)
+        if np.isfinite(V[cur]) and np.isfinite(ref) and V[cur] > limit:
+            violation("switch_in", cur, t[prev], ref, limit)
+    first = min(found, key=lambda v: v.t) if found else None
+    return first, len(entries), len(t)
+
+
+def check_run(compiled: CompiledAutomaton, trace: Trace, options: MLFOptions) -> MLFRun:
+    """Check the MLF condition on one run.
+
+    Parameters
+    ----------
+    compiled : CompiledAutomaton
+    trace : Trace
+        Recorded with dense output (``record="dense"``) for the decrease test between
+        step ends; with ``"steps"`` only step ends are tested.
+    options : MLFOptions
+
+    Returns
+    -------
+    MLFRun
+        With the earliest violation over the listed modes, or None.
+    """
+    firsts, switch_ins, points = [], 0, 0
+    for mode in options.modes:
+        v, n_in, n_pts = _check_mode(compiled, trace, mode, options)
+        switch_ins += n_in
+        points += n_pts
+        if v is not None:
+            firsts.append(v)
+    first = min(firsts, key=lambda v: v.t) if firsts else None
+    return MLFRun(seed=trace.seed, run=trace.index, status=trace.status.value,
+                  message=trace.message, t_final=float(trace.t_final), violation=first,
+                  switch_ins=switch_ins, points=points)
+
+
+@dataclass(frozen=True)
+class MLFConsumer:
+    """The MLF per-run check as a campaign consumer (see :mod:`verify.campaign`)."""
+
+    options: MLFOptions
+    name: str = "mlf"
+    record: str = "dense"
+
+    @property
+    def samples(self) -> int:
+        return self.options.samples
+
+    def analyze(self, compiled: CompiledAutomaton, trace: Trace) -> MLFRun:
+        return check_run(compiled, trace, self.options)
+
+    def keep(self, records: Sequence[MLFRun]) -> int | None:
+        if self.options.sprt is None:
+            return None
+        d = sprt_decide(self.options.sprt, (_counts_against(r) for r in records))
+        return d.runs if d.decision != "undecided" else None
+
+
+def _counts_against(r: MLFRun) -> bool:
+    return r.violation is not None or not r.complete
+
+
+@dataclass(frozen=True)
+class MLFResult:
+    """Outcome of the MLF check (DESIGN.md's JSON fields plus evidence)."""
+
+    verdict: str
+    samples: int
+    violations: int
+    incomplete: int
+    violation_probability_upper: float
+    incomplete_or_violation_upper: float
+    confidence: float
+    modes: tuple[str, ...]
+    relax: float
+    horizon: float
+    seed: int | None
+    first_violation: dict | None
+    first_incomplete: dict | None
+    incomplete_statuses: dict = field(default_factory=dict)
+    violating_seeds: tuple = ()
+    switch_ins: int = 0
+    sprt: dict | None = None
+    tolerances: dict = field(default_factory=dict)
+    method: str = ""
+    explanation: str = ""
+    seconds: float = 0.0
+    check: str = "mlf"
+
+    def to_dict(self) -> dict:
+        return {"check": "mlf", "verdict": self.verdict, "samples": self.samples,
+                "violations": self.violations, "incomplete": self.incomplete,
+                "violation_probability_upper": self.violation_probability_upper,
+                "incomplete_or_violation_upper": self.incomplete_or_violation_upper,
+                "confidence": self.confidence, "modes": list(self.modes),
+                "relax": self.relax, "horizon": self.horizon, "seed": self.seed,
+                "first_violation": self.first_violation,
+                "first_incomplete": self.first_incomplete,
+                "incomplete_statuses": dict(self.incomplete_statuses),
+                "violating_seeds": list(self.violating_seeds),
+                "switch_ins": self.switch_ins, "sprt": self.sprt,
+                "tolerances": dict(self.tolerances), "method": self.method,
+                "explanation": self.explanation, "seconds": self.seconds}
+
+    def summary(self) -> str:
+        bound = (f"P(violation) <= {self.violation_probability_upper:.3g} at "
+                 f"{self.confidence:.0%} confidence")
+        text = (f"mlf {','.join(self.modes)}: {self.verdict} -- {self.violations} "
+                f"violating of {self.samples} runs; {bound}")
+        if self.incomplete:
+            text += f"; {self.incomplete} incomplete"
+        if self.first_violation:
+            fv = self.first_violation
+            text += (f"; first: seed {fv['seed']}, {fv['kind']} of V_{fv['mode']} at "
+                     f"t={fv['t']:.6g} s ({fv['reference']:.6g} -> {fv['value']:.6g})")
+        return text
+
+
+#: Most violating seeds listed in a report.
+MAX_SEEDS_LISTED = 20
+
+
+def summarize(runs: Sequence[MLFRun], options: MLFOptions, *,
+              replay=None, seconds: float = 0.0) -> MLFResult:
+    """Aggregate per-run records into the check's result.
+
+    Parameters
+    ----------
+    runs : sequence of MLFRun, in seed order
+    options : MLFOptions
+    replay : callable seed -> dict of commands, optional
+        Commands that replay a run (added to the first violation / incomplete run).
+    seconds : float
+        Wall time to report.
+    """
+    n = len(runs)
+    bad = [r for r in runs if r.violation is not None]
+    incomplete = [r for r in runs if r.violation is None and not r.complete]
+    k, m = len(bad), len(incomplete)
+    c = options.confidence
+    upper = clopper_pearson_upper(k, n, c) if n else 1.0
+    upper_all = clopper_pearson_upper(k + m, n, c) if n else 1.0
+    first = None
+    if bad:
+        r0 = min(bad, key=lambda r: (r.run if r.seed is None else r.seed))
+        first = r0.violation.to_dict()
+        first["description"] = r0.violation.describe()
+        if replay is not None:
+            first["replay"] = replay(r0.seed)
+    first_inc = None
+    if incomplete:
+        r0 = incomplete[0]
+        first_inc = {"seed": r0.seed, "status": r0.status, "message": r0.message,
+                     "t": r0.t_final}
+        if replay is not None:
+            first_inc["replay"] = replay(r0.seed)
+    statuses = dict(Counter(r.status for r in runs if not r.complete))
+    sprt_info, decision = None, None
+    if options.sprt is not None:
+        decision = sprt_decide(options.sprt, (_counts_against(r) for r in runs))
+        sprt_info = {**options.sprt.to_dict(), "decision": decision.decision,
+                     "runs": decision.runs, "log_ratio": decision.log_ratio}
+    verdict = _verdict(n, k, m, decision)
+    relax_text = (f"V_q(t_k) <= max(V_q(t_k-1), {options.relax:g})" if options.relax
+                  else "V_q(t_k) <= V_q(t_k-1)")
+    explanation = (
+        f"{n} runs of the scenario (seeds {options.seed}..{options.seed + n - 1}, "
+        f"horizon {options.horizon:g} s); per run and mode in "
+        f"{list(options.modes)}: V_q non-increasing while q is active (dense output, "
+        f"{options.per_step} points per step, tolerance {options.rtol:g}*(1+|V|) + "
+        f"{options.atol:g}) and the switch-in condition {relax_text}; the start of a "
+        f"run counts as the first switch into the initial mode. ")
+    if n == 1 and options.seed is None:
+        explanation = ("The file has no scenario: the single nominal run was checked "
+                       "(no probability bound). ") + explanation.split("; ", 1)[1]
+    if k:
+        explanation += (f"{k} runs violate the condition, e.g. seed {first['seed']}: "
+                        f"{first['description']}. ")
+    else:
+        explanation += "No run violates the condition. "
+    explanation += (f"With {k} of {n}, the violation probability is at most "
+                    f"{upper:.3g} with confidence {c:g} (exact one-sided "
+                    f"Clopper-Pearson). ")
+    if m:
+        explanation += (f"{m} runs ended before the horizon ({statuses}) without a "
+                        f"violation up to their end; they are not counted as "
+                        f"violations, which leaves the verdict unknown (bound on "
+                        f"violation-or-incomplete: {upper_all:.3g}). ")
+    if decision is not None:
+        explanation += (f"SPRT (H0: p <= {options.sprt.p0:g}, H1: p >= "
+                        f"{options.sprt.p1:g}, alpha {options.sprt.alpha:g}, beta "
+                        f"{options.sprt.beta:g}, incomplete runs counted as violations): "
+                        f"{decision.decision.replace('_', ' ')} after {decision.runs} "
+                        f"runs. ")
+    return MLFResult(
+        verdict=verdict, samples=n, violations=k, incomplete=m,
+        violation_probability_upper=upper, incomplete_or_violation_upper=upper_all,
+        confidence=c, modes=tuple(options.modes), relax=options.relax,
+        horizon=options.horizon, seed=options.seed, first_violation=first,
+        first_incomplete=first_inc, incomplete_statuses=statuses,
+        violating_seeds=tuple(r.seed for r in bad[:MAX_SEEDS_LISTED]),
+        switch_ins=sum(r.switch_ins for r in runs), sprt=sprt_info,
+        tolerances={"rtol": options.rtol, "atol": options.atol,
+                    "per_step": options.per_step},
+        method=(f"Monte-Carlo over the scenario, batch simulator with dense output, "
+                f"exact Clopper-Pearson bound"
+                + (", Wald SPRT" if options.sprt is not None else "")),
+        explanation=explanation.strip(), seconds=seconds)
+
+
+def _verdict(n: int, k: int, m: int, decision: SPRTDecision | None) -> str:
+    if decision is not None:
+        return {"below_target": "pass", "above_target": "fail"}.get(decision.decision,
+                                                                     "unknown")
+    if n == 0:
+        return "unknown"
+    if k:
+        return "fail"
+    if m:
+        return "unknown"
+    return "pass"
