@@ -77,6 +77,7 @@ def plot_trace(compiled: CompiledAutomaton, trace: Trace, per_step: int = 6):
     ax.set_ylabel("state")
     ax.legend(fontsize=8, ncol=min(len(a.state), 6))
     ax = axes.pop(0)
+    top = 0.0
     for q, m in enumerate(a.modes):
         fn = compiled.lyapunov[q]
         if fn is None:
@@ -84,9 +85,14 @@ def plot_trace(compiled: CompiledAutomaton, trace: Trace, per_step: int = 6):
         for seg in trace.segments:
             ts, v = seg.evaluate(fn, trace.parameters, per_step)
             active = seg.mode == m.name
+            if active and np.isfinite(v).any():
+                top = max(top, float(np.nanmax(v)))
             ax.plot(ts, v, color=f"C{q}", lw=1.6 if active else 0.6,
                     ls="-" if active else ":")
         ax.plot([], [], color=f"C{q}", label=f"V_{m.name}")
+    if top > 0:
+        # Scaled to the active values: an inactive V may be far larger and unused.
+        ax.set_ylim(-0.05 * top, 1.15 * top)
     ax.set_ylabel("Lyapunov value")
     ax.legend(fontsize=8)
     ax.set_title("solid: mode active; dotted: inactive")

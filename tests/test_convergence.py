@@ -156,7 +156,6 @@ def test_thermostat_heating_time_is_certified():
 
 
 def test_no_entry_is_unknown():
-    c, traces, r = decay(target="x <= xf", mode="done") if False else (None, None, None)
     c = compile_automaton(load(os.path.join(DATA, "checks_decay.yaml")))
     traces = simulate_scenario(c, range(2), horizon=1).traces()
     r = check_convergence(c, traces, ConvergenceOptions(mode="done", target="x <= 0",

@@ -7,7 +7,7 @@ import textwrap
 import jsonschema
 import pytest
 
-from hybrid import ModelError, loads
+from hybrid import loads
 from verify import check, cli
 from verify.campaign import Progress
 from verify.report import Report, UnavailableResult, exit_code, overall_verdict
@@ -185,3 +185,29 @@ def test_replay_commands_quote_and_repeat_set():
     assert cmds["simulate"] == "verify simulate 'my file.yaml' --seed 17 --horizon 40 " \
                                "--set e=0.5"
     assert cmds["plot"].startswith("verify plot 'my file.yaml' --seed 17")
+
+
+def test_workers_do_not_change_the_report(capsys):
+    f = os.path.join(DATA, "checks_linear_unstable.yaml")
+    reports = []
+    for workers in ("1", "2"):
+        code, out, _ = run(capsys, f, "--format", "json", "--samples", "40",
+                           "--workers", workers)
+        d = json.loads(out)
+        for c in d["checks"]:
+            c.pop("seconds", None)
+        reports.append((code, d["checks"]))
+    assert reports[0] == reports[1] and reports[0][0] == 1
+
+
+@pytest.mark.slow
+def test_robot_files_end_to_end(capsys):
+    three = os.path.join(ROOT, "sims", "robot", "three_mode.yaml")
+    code, out, _ = run(capsys, three, "--only", "mlf,zeno,convergence", "--samples",
+                       "40", "--format", "json")
+    d = json.loads(out)
+    jsonschema.validate(d, SCHEMA)
+    assert code == 0, [(c["check"], c["verdict"]) for c in d["checks"]]
+    hard = os.path.join(ROOT, "sims", "robot", "hard_switching.yaml")
+    code, out, _ = run(capsys, hard, "--only", "mlf,zeno", "--samples", "5")
+    assert code == 1 and "chatter" in out and "switch_in" in out

@@ -26,12 +26,11 @@ __all__ = ["CHUNK_RUNS", "Consumer", "CampaignResult", "Progress", "draw_scenari
 
 import math
 import multiprocessing
-import os
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, replace
-from typing import Any, Callable, Protocol, Sequence
+from typing import Any, Protocol, Sequence
 
 import numpy as np
 import sympy

@@ -19,8 +19,8 @@ import shlex
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field, replace
-from typing import Any, Callable, Mapping
+from dataclasses import dataclass, replace
+from typing import Any, Mapping
 
 from hybrid import CompiledAutomaton, HybridAutomaton, ModelError, compile_automaton, load
 from hybrid.expr import parse_guard

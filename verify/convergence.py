@@ -142,7 +142,6 @@ def _lambdify(a: HybridAutomaton, expr: sympy.Expr) -> Callable:
     e = a.expand(expr)
     syms = [TIME] + [symbol(n) for n in (*a.state, *a.registers, *a.parameter_names)]
     f = sympy.lambdify(syms, e, modules=[NUMPY_FUNCTIONS, "numpy"])
-    d, m = len(a.state), len(a.registers)
 
     def fn(t, X, R, P):
         n = np.shape(t)[0]

@@ -92,7 +92,12 @@ def _subject(d: dict) -> str:
 
 def _evidence(result, limit: int | None = None) -> str:
     text = result.summary()
-    text = text.split(" -- ", 1)[1] if " -- " in text else text
+    d = result.to_dict()
+    head = f"{d.get('check', '')} {_subject(d)}: {result.verdict}"
+    if " -- " in text:
+        text = text.split(" -- ", 1)[1]
+    elif text.startswith(head):
+        text = text[len(head):].lstrip(" :;,-") or text
     if limit is not None and len(text) > limit:
         text = text[:limit - 3].rstrip() + "..."
     return text
@@ -167,6 +172,10 @@ class Report:
         for r in self.results:
             d = r.to_dict()
             expl = d.get("explanation") or ""
+            if isinstance(d.get("counterexample"), dict):
+                expl = (expl + " Counterexample: " + ", ".join(
+                    f"{k} = {v:.6g}" if isinstance(v, (int, float)) else f"{k} = {v}"
+                    for k, v in d["counterexample"].items()) + ".").strip()
             if not expl and not _replays(d):
                 continue
             lines += ["", f"{d.get('check', '?')} {_subject(d)}: {r.verdict}"]
@@ -199,6 +208,10 @@ class Report:
                 lines += [f"*Method:* {d['method']}", ""]
             if d.get("explanation"):
                 lines += [d["explanation"], ""]
+            if isinstance(d.get("counterexample"), dict):
+                lines += ["*Counterexample:* " + ", ".join(
+                    f"{k} = {v:.6g}" if isinstance(v, (int, float)) else f"{k} = {v}"
+                    for k, v in d["counterexample"].items()), ""]
             reps = _replays(d)
             if reps:
                 lines += ["Replay:", "", "```sh"]

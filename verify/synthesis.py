@@ -46,6 +46,8 @@ MAX_DENOMINATOR = 10**9
 MIN_MARGIN = 1e-9
 #: Largest Gram basis an SOS program may use (keeps each mode fast).
 MAX_GRAM = 40
+#: Re-solves of an SOS program after dropping unused Gram monomials.
+PRUNE_ROUNDS = 3
 #: Largest total degree an SOS program accepts.
 MAX_SOS_DEGREE = 8
 
@@ -760,19 +762,23 @@ def sos_certificate(p: sympy.Expr, variables: Sequence[sympy.Symbol], *,
     if sol is None:
         return None
     tv, qv, qis, lams = sol
-    if tv <= MIN_MARGIN:
+    for _ in range(PRUNE_ROUNDS):
+        if tv > MIN_MARGIN or not qv.size:
+            break
         # monomials the Gram matrix does not use (zero diagonal) keep it singular:
         # drop them and solve again (a cheap stand-in for the Newton polytope)
-        diag = np.diag(qv) if qv.size else np.zeros(0)
-        keep = [m for m, dv in zip(basis, diag) if dv > 1e-7 * max(1.0, float(diag.max()))]
-        if len(keep) < len(basis):
-            basis = keep
-            if deadline is not None and time.perf_counter() > deadline:
-                return None
-            sol = _sos_solve(pd, basis, gpolys, mbasis, hpolys, lam_basis, ell, positive)
-            if sol is None:
-                return None
-            tv, qv, qis, lams = sol
+        diag = np.diag(qv)
+        top = max(1.0, float(diag.max()))
+        keep = [m for m, dv in zip(basis, diag) if dv > 1e-3 * top]
+        if len(keep) == len(basis):
+            break
+        basis = keep
+        if deadline is not None and time.perf_counter() > deadline:
+            return None
+        sol = _sos_solve(pd, basis, gpolys, mbasis, hpolys, lam_basis, ell, positive)
+        if sol is None:
+            return None
+        tv, qv, qis, lams = sol
     if positive and tv <= MIN_MARGIN:
         return None
     cert = _sos_verify(pd, basis, gpolys, mbasis, hpolys, lam_basis, ell, positive,

@@ -36,7 +36,7 @@ __all__ = ["ZenoOptions", "Accumulation", "Chatter", "InstantLoop", "ZenoRun",
 
 import math
 import re
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
