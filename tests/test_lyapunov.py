@@ -528,3 +528,41 @@ def test_evaluate_exact_at_high_precision():
     x = sp.Symbol("x", real=True)
     val = evaluate_exact(sp.exp(x) - 1 - x, [x], [1e-20])
     assert val > 0 and abs(float(val) - 5e-41) < 1e-50
+
+
+# --------------------------------------------------------------------------- soundness
+
+@settings(max_examples=25, deadline=None)
+@given(a=st.lists(st.integers(-3, 3), min_size=4, max_size=4),
+       b=st.lists(st.integers(-2, 2), min_size=3, max_size=3))
+def test_linear_verdicts_agree_with_exact_linear_algebra(a, b):
+    """Random x' = A x with V = x^T P x (P > 0): proved exactly when it should be, and
+    every counterexample is real."""
+    x1, x2 = sym("x1", "x2")
+    p11, p12, p22 = b[0]**2 + 1, b[1], b[2]**2 + 1 + b[1]**2    # P > 0
+    v = p11 * x1**2 + 2 * p12 * x1 * x2 + p22 * x2**2
+    flow = [a[0] * x1 + a[1] * x2, a[2] * x1 + a[3] * x2]
+    auto = automaton(["x1", "x2"], {"q": (flow, v)},
+                     checks={"lyapunov": {"methods": ["sign", "quadratic", "falsify"]}})
+    (r,) = check_lyapunov(auto)
+    vdot = sp.expand(sp.diff(v, x1) * flow[0] + sp.diff(v, x2) * flow[1])
+    m = sp.Matrix([[vdot.coeff(x1, 2), vdot.coeff(x1, 1).coeff(x2, 1) / 2],
+                   [vdot.coeff(x1, 1).coeff(x2, 1) / 2, vdot.coeff(x2, 2)]])
+    negdef = (-m).is_positive_definite
+    negsemi = (-m).is_positive_semidefinite
+    assert r.positive_definite == "proved"
+    if negdef:
+        assert r.verdict == "proved" and r.property == "negative_definite"
+    elif negsemi:
+        assert r.verdict == "proved" and r.property == "negative_semidefinite"
+    else:
+        assert r.verdict == "falsified"
+        assert reevaluate(vdot, r.counterexample) > 0
+
+
+def test_center_is_semidefinite_and_lasalle_is_not_claimed():
+    x, y = sym("x", "y")
+    a = automaton(["x", "y"], {"q": ([y, -x], x**2 + y**2)})
+    (r,) = check_lyapunov(a)
+    assert r.verdict == "proved" and r.property == "negative_semidefinite"
+    assert r.lasalle.startswith("not shown")

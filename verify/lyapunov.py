@@ -463,7 +463,7 @@ class LyapunovResult:
 
     def to_dict(self) -> dict:
         """JSON-serialisable fields (DESIGN.md's lyapunov check plus extras)."""
-        return {
+        return _jsonable({
             "check": "lyapunov", "mode": self.mode, "verdict": self.verdict,
             "property": self.property, "method": self.method, "vdot": self.vdot,
             "counterexample": self.counterexample,
@@ -475,7 +475,7 @@ class LyapunovResult:
             "tried": list(self.tried), "seconds": round(self.seconds, 4),
             "coordinates": self.coordinates, "domain": self.domain,
             "equilibrium": self.equilibrium, "notes": list(self.notes),
-        }
+        })
 
     def summary(self) -> str:
         """One line for the text report."""

@@ -61,7 +61,7 @@ class MLFOptions:
     modes: tuple[str, ...]
     samples: int = 1000
     horizon: float = 10.0
-    seed: int = 0
+    seed: int | None = 0
     confidence: float = 0.95
     relax: float = 0.0
     rtol: float = RTOL_CHECK
@@ -353,16 +353,18 @@ def summarize(runs: Sequence[MLFRun], options: MLFOptions, *,
     verdict = _verdict(n, k, m, decision)
     relax_text = (f"V_q(t_k) <= max(V_q(t_k-1), {options.relax:g})" if options.relax
                   else "V_q(t_k) <= V_q(t_k-1)")
+    if options.seed is None:
+        runs_text = ("The file has no scenario: its single nominal run was checked "
+                     f"(horizon {options.horizon:g} s)")
+    else:
+        runs_text = (f"{n} runs of the scenario (seeds {options.seed}.."
+                     f"{options.seed + n - 1}, horizon {options.horizon:g} s)")
     explanation = (
-        f"{n} runs of the scenario (seeds {options.seed}..{options.seed + n - 1}, "
-        f"horizon {options.horizon:g} s); per run and mode in "
-        f"{list(options.modes)}: V_q non-increasing while q is active (dense output, "
-        f"{options.per_step} points per step, tolerance {options.rtol:g}*(1+|V|) + "
-        f"{options.atol:g}) and the switch-in condition {relax_text}; the start of a "
-        f"run counts as the first switch into the initial mode. ")
-    if n == 1 and options.seed is None:
-        explanation = ("The file has no scenario: the single nominal run was checked "
-                       "(no probability bound). ") + explanation.split("; ", 1)[1]
+        f"{runs_text}; per run and mode in {list(options.modes)}: V_q non-increasing "
+        f"while q is active (dense output, {options.per_step} points per step, "
+        f"tolerance {options.rtol:g}*(1+|V|) + {options.atol:g}) and the switch-in "
+        f"condition {relax_text}; the start of a run counts as the first switch into "
+        f"the initial mode. ")
     if k:
         explanation += (f"{k} runs violate the condition, e.g. seed {first['seed']}: "
                         f"{first['description']}. ")

@@ -196,7 +196,6 @@ initial:
 
 simulation:
   horizon: 45
-  max_step: 0.05
   max_jumps: 1000
 
 scenario:

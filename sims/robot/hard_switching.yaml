@@ -115,7 +115,6 @@ initial:
 
 simulation:
   horizon: 40
-  max_step: 0.05
   max_jumps: 2000
 
 scenario:

@@ -179,7 +179,6 @@ initial:
 
 simulation:
   horizon: 40
-  max_step: 0.05
   max_jumps: 1000
 
 scenario:
