@@ -27,14 +27,17 @@ import sys
 import tempfile
 import time
 
-import numpy as np
 import yaml
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from hybrid import compile_automaton, load  # noqa: E402
-from verify.campaign import draw_scenario, run_campaign  # noqa: E402
+from hybrid.scenario import sample_scenario  # noqa: E402
+from verify.campaign import run_campaign  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from baseline import solve_ivp_run  # noqa: E402
 from verify.mlf import MLFConsumer, MLFOptions  # noqa: E402
 
 DEFAULT_FILE = os.path.join(ROOT, "sims", "robot", "three_mode.yaml")
@@ -44,73 +47,12 @@ OBSTACLE_SPACING = 15.0
 
 
 # ---------------------------------------------------------------- baseline
-def baseline_run(c, x0, P, horizon, rtol=1e-9, atol=1e-12, max_jumps=1000):
-    """One run by plain scipy: solve_ivp per mode segment, terminal guard events.
-
-    Returns the list of (t, transition index) jumps and the final time.
-    """
-    from scipy.integrate import solve_ivp
-    a = c.automaton
-    d = c.dim
-    P = np.asarray(P, float).reshape(-1, 1)
-    mode = a.mode_index(a.initial.mode)
-    X0 = np.asarray(x0, float).reshape(-1, 1)
-    R = c.initial_registers(X0, P)
-    x, t = X0[:, 0].copy(), 0.0
-    jumps = []
-    max_step = a.simulation.max_step
-    one = np.zeros(1)
-
-    def holding(q, t, x, R):
-        for k in c.transitions_from[q]:
-            g = c.guards[k](one + t, x.reshape(-1, 1), R, P)[0]
-            if (g < 0 if c.strict[k] else g <= 0) and (
-                    c.provided[k] is None
-                    or c.provided[k](one + t, x.reshape(-1, 1), R, P)[0]):
-                return k
-        return None
-
-    def fire(k, t, x, R):
-        Z = c.resets[k](one + t, x.reshape(-1, 1), R, P)
-        return Z[:d, 0].copy(), Z[d:].copy(), c.targets[k]
-
-    while t < horizon and len(jumps) < max_jumps:
-        k = holding(mode, t, x, R)          # event iteration at this instant
-        if k is not None and (not jumps or jumps[-1][1] != k or jumps[-1][0] != t):
-            x, R, mode = fire(k, t, x, R)
-            jumps.append((t, k))
-            continue
-        flow = c.flows[mode]
-        Rm = R.copy()
-        events = []
-        for k in c.transitions_from[mode]:
-            def ev(tt, y, k=k):
-                return c.guards[k](one + tt, y.reshape(-1, 1), Rm, P)[0]
-            ev.terminal, ev.direction = True, -1
-            events.append((k, ev))
-        sol = solve_ivp(lambda tt, y: flow(one + tt, y.reshape(-1, 1), Rm, P)[:, 0],
-                        (t, horizon), x, rtol=rtol, atol=atol, max_step=max_step,
-                        events=[e for _, e in events] or None)
-        if sol.status == 1:
-            hits = [(te[0], k) for (k, _), te in zip(events, sol.t_events) if len(te)]
-            te, k = min(hits)
-            ye = sol.y_events[[kk for kk, _ in events].index(k)][0]
-            t, x = float(te), ye.copy()
-            if c.provided[k] is None or c.provided[k](one + t, x.reshape(-1, 1), R, P)[0]:
-                x, R, mode = fire(k, t, x, R)
-                jumps.append((t, k))
-        else:
-            t, x = float(sol.t[-1]), sol.y[:, -1]
-            break
-    return jumps, t
-
-
 def baseline(path, n, horizon):
     c = compile_automaton(load(path))
-    draw = draw_scenario(c, range(n))
+    draw = sample_scenario(c, range(n))
     P = c.parameter_matrix(n, draw.parameters or None)
     t0 = time.perf_counter()
-    out = [baseline_run(c, draw.state[i], P[:, i], horizon) for i in range(n)]
+    out = [solve_ivp_run(c, draw.state[i], P[:, i], horizon) for i in range(n)]
     return time.perf_counter() - t0, out
 
 
@@ -206,11 +148,10 @@ def main(argv=None) -> int:
     t_base, base = baseline(args.file, n_base, args.horizon)
     base_rate = n_base / t_base
     ref = one_size(args.file, n_base, args.horizon, 1, record_jumps=True)
-    names = [tr.name for tr in load(args.file).transitions]
     same = 0
     dt = 0.0
-    for (bj, _), sj in zip(base, ref["jumps"]):
-        if [names[k] for _, k in bj] == [s for _, s in sj]:
+    for bj, sj in zip(base, ref["jumps"]):
+        if [k for _, k in bj] == [s for _, s in sj]:
             same += 1
             dt = max([dt] + [abs(x - y[0]) for (x, _), y in zip(bj, sj)])
     print(f"baseline (solve_ivp per segment, rtol 1e-9): {n_base} runs in {t_base:.2f} s "

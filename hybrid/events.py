@@ -93,8 +93,11 @@ def first_crossing(g: np.ndarray, rate: np.ndarray, strict: np.ndarray,
             found[sel[real]] = True
         if found.any():
             sel = np.nonzero(found)[0]
+            # Located strictly past the surface (g < 0) even for a non-strict guard,
+            # where it can be: a state exactly on the surface would satisfy the
+            # opposite guard of the next mode too, and loop at one instant.
             theta[sel] = locate_crossing(fun_for(sel), lo[sel], hi[sel], g_lo[sel],
-                                         g_hi[sel], strict[sel], tol[sel])
+                                         g_hi[sel], np.ones(sel.size, bool), tol[sel])
             open_[sel] = False
     return theta
 

@@ -80,8 +80,20 @@ def dopri_step(rhs: Rhs, t: np.ndarray, y: np.ndarray, f: np.ndarray,
     err = E[0] * K[0]
     for j in range(2, 7):
         err = err + E[j] * K[j]
-    Q = np.tensordot(K, P, axes=(0, 0))
-    return StepResult(y_new, K[6], h * err, Q)
+    return StepResult(y_new, K[6], h * err, _dense_coefficients(K))
+
+
+def _dense_coefficients(K: np.ndarray) -> np.ndarray:
+    """Q = sum_s K[s] P[s] as elementwise sums: a BLAS product would round
+    differently for different batch sizes, and a batch of n runs must give exactly
+    the results of n single runs."""
+    Q = np.empty(K.shape[1:] + (P.shape[1],))
+    for j in range(P.shape[1]):
+        acc = K[0] * P[0, j]
+        for s in range(2, 7):
+            acc = acc + K[s] * P[s, j]
+        Q[..., j] = acc
+    return Q
 
 
 def error_norm(error: np.ndarray, y: np.ndarray, y_new: np.ndarray, rtol: float,

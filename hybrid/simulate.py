@@ -243,7 +243,6 @@ class _Run:
             inv = self.c.invariants[q]
             if not trs and inv is None:
                 continue
-            S = len(events.SAMPLES)
             th = np.repeat(events.SAMPLES[:, None], loc.size, axis=1)           # (S, nl)
             Ys = rk.dense_state(y0[:, loc], Q[:, loc], h[loc], th)             # (S, d, nl)
             ts = t0[loc][None, :] + th * h[loc][None, :]

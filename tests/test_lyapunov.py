@@ -17,8 +17,8 @@ from hypothesis import given, settings, strategies as st
 from hybrid.errors import ModelError
 from hybrid.model import HybridAutomaton, Initial, Mode, symbol
 from verify import interval as iv
-from verify.lyapunov import (LyapunovOptions, LyapunovResult, check_lyapunov,
-                             evaluate_exact, lyapunov_options)
+from verify.lyapunov import (LyapunovOptions, check_lyapunov, evaluate_exact,
+                             lyapunov_options)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROBOT = os.path.join(ROOT, "sims", "robot", "three_mode.yaml")
@@ -79,7 +79,6 @@ def test_stable_linear_mode_with_correct_quadratic_v_is_proved_definite():
 
 
 def test_linear_mode_with_parameters_and_equilibrium_off_origin():
-    x, y = sym("x", "y")
     a = automaton(["x", "y"], {"q": (["-a*(x - 1)", "-(y + 2) + (x - 1)/2"],
                                      "(x - 1)**2 + (y + 2)**2")},
                   parameters={"a": 3.0},
@@ -375,7 +374,7 @@ def test_wrap_replaced_on_the_domain_and_said_so():
 
 
 def test_unused_state_variable_is_dropped_with_a_note():
-    x, y = sym("x", "y")
+    y, = sym("y")
     a = automaton(["x", "y"], {"q": ([sp.Integer(1), -y], y**2)})
     (r,) = check_lyapunov(a)
     assert r.verdict == "proved"
@@ -566,3 +565,81 @@ def test_center_is_semidefinite_and_lasalle_is_not_claimed():
     (r,) = check_lyapunov(a)
     assert r.verdict == "proved" and r.property == "negative_semidefinite"
     assert r.lasalle.startswith("not shown")
+
+
+def test_free_variable_makes_the_equilibrium_a_set():
+    x, y = sym("x", "y")
+    flow = [-x * y**2, -y * (1 + x**2)]
+    v = y**2
+    plain = automaton(["x", "y"], {"q": (flow, v)})
+    (r,) = check_lyapunov(plain)
+    assert r.verdict == "falsified" and r.counterexample_of == "V"   # V(x, 0) = 0
+    free = automaton(["x", "y"], {"q": (flow, v)},
+                     checks={"lyapunov": {"free": ["x"], "domain": {"x": [-5, 5]}}})
+    (r,) = check_lyapunov(free)
+    assert r.verdict == "proved" and r.property == "negative_definite"
+    assert r.equilibrium == {"y": 0.0}
+
+
+def test_per_mode_equilibria_and_domains():
+    x, = sym("x")
+    a = automaton(["x"], {"p": ([-(x - 2)], (x - 2)**2), "q": ([-x], x**2)},
+                  checks={"lyapunov": {"equilibria": {"p": {"x": 2}},
+                                       "domains": {"p": {"x": [0, 5]}}}})
+    rp, rq = check_lyapunov(a)
+    assert rp.verdict == rq.verdict == "proved"
+    assert rp.equilibrium == {"x": 2.0} and rp.domain == {"x": [0.0, 5.0]}
+    assert rq.equilibrium == {"x": 0.0} and rq.domain == {"x": [-1.0, 1.0]}
+
+
+TT_CIRCLE = """
+name: tt-circle
+state: [x, y, theta]
+parameters: {Rc: 5.0, c: 1/Rc, K: 1.0, k1: 2.0, k2: 1.5}
+let:
+  rho: hypot(x, y)
+  e: Rc - rho
+  th: wrap(theta - atan2(y, x) - pi/2)
+  omega: -k1*K*e*sinc(th) - k2*abs(K)*th + c*K*cos(th)/(1 - e*c)
+modes:
+  TT:
+    flow: {x: K*cos(theta), y: K*sin(theta), theta: omega}
+    lyapunov: k1*e**2/2 + th**2/2
+initial:
+  mode: TT
+  state: {x: 5, y: 0, theta: 1.5}
+checks:
+  lyapunov:
+    coordinates:
+      TT:
+        error: {e: e, th: th, phi: "atan2(y, x)"}
+        inverse:
+          x: (Rc - e)*cos(phi)
+          y: (Rc - e)*sin(phi)
+          theta: th + phi + pi/2
+        domain: {e: [-1, 1], th: [-3, 3], phi: [-3.1, 3.1]}
+        free: [phi]
+"""
+
+
+def test_trajectory_tracking_on_a_circle_in_the_frenet_frame():
+    """eq. (2) with curvature c = 1/Rc: the c(s) terms cancel, V' = -k2 |v| th^2."""
+    a = loads_or_skip(TT_CIRCLE)
+    (r,) = check_lyapunov(a)
+    assert r.verdict == "proved", r.tried
+    assert r.property == "negative_semidefinite"
+    assert r.lasalle.startswith("shown")
+    th = symbol("th")
+    names = {"th": th, "K": symbol("K"), "k2": symbol("k2")}
+    shown = sp.sympify(r.vdot, locals=names).xreplace({symbol("K"): 1,
+                                                       symbol("k2"): sp.Rational(3, 2)})
+    assert sp.simplify(shown + sp.Rational(3, 2) * th**2) == 0
+    assert any("close" in n and "not" not in n for n in r.notes)
+    assert not any("does not invert" in n for n in r.notes)
+
+
+def test_a_wrong_inverse_is_reported():
+    text = GG_UNICYCLE.replace("x: xt - d*cos(theta + thR)", "x: xt + d*cos(theta + thR)")
+    a = loads_or_skip(text)
+    (r,) = check_lyapunov(a)
+    assert any("does not invert" in n for n in r.notes)

@@ -4,13 +4,11 @@ import json
 import math
 import os
 
-import numpy as np
 import pytest
 
-from hybrid import compile_automaton, load, loads, sample_scenario, simulate, \
-    simulate_scenario
+from hybrid import compile_automaton, load, loads, simulate, simulate_scenario
 from verify import cli
-from verify.campaign import draw_scenario, run_campaign
+from verify.campaign import run_campaign
 from verify.mlf import MLFConsumer, MLFOptions, MLFRun, Violation, check_run, summarize
 from verify.stats import SPRT, clopper_pearson_upper
 
@@ -70,16 +68,6 @@ def test_results_do_not_depend_on_chunks_or_workers():
     _, b, rb = campaign(UNSTABLE, opts, chunk=5, workers=2)
     assert a.records == b.records and b.workers == 2
     assert ra.to_dict() | {"seconds": 0} == rb.to_dict() | {"seconds": 0}
-
-
-def test_fast_scenario_draws_equal_hybrid_scenario():
-    compiled = compile_automaton(load(os.path.join(DATA, "thermostat.yaml")))
-    seeds = [0, 1, 7, 12345]
-    fast, ref = draw_scenario(compiled, seeds), sample_scenario(compiled, seeds)
-    assert np.array_equal(fast.state, ref.state)
-    assert fast.parameters.keys() == ref.parameters.keys()
-    for k in fast.parameters:
-        assert np.array_equal(fast.parameters[k], ref.parameters[k])
 
 
 GROWING = """

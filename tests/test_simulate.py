@@ -348,7 +348,7 @@ def test_reset_never_retriggers_the_guard_it_came_through(e, h0):
     np.testing.assert_allclose(tr.jump_times, expected, atol=1e-8)
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=int(os.environ.get("BATCH_EXAMPLES", 10)), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_a_batch_of_n_equals_n_single_runs(seed):
     c = compile_automaton(loads(THERMOSTAT))
@@ -361,8 +361,9 @@ def test_a_batch_of_n_equals_n_single_runs(seed):
                           parameters={"a": params["a"][i:i + 1]}, horizon=30)
         a, b = batch.trace(i), single.trace(0)
         assert [j.transition for j in a.jumps] == [j.transition for j in b.jumps]
-        np.testing.assert_allclose(a.jump_times, b.jump_times, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(a.x_final, b.x_final, rtol=0, atol=1e-12)
+        # Bit for bit: every operation is elementwise over the batch.
+        np.testing.assert_array_equal(a.jump_times, b.jump_times)
+        np.testing.assert_array_equal(a.x_final, b.x_final)
 
 
 def test_horizon_is_reached_exactly_and_trace_is_a_hybrid_time_domain():

@@ -6,8 +6,6 @@ import json
 from fractions import Fraction
 from types import MappingProxyType
 
-import numpy as np
-import pytest
 import sympy as sp
 from hypothesis import given, settings, strategies as st
 

@@ -104,17 +104,23 @@ def test_two_tank_zeno_time_matches_the_closed_form(w, v1, v2):
         ((w - v1) / v1 * (w - v2) / v2) ** (run.accumulation.period / 2), rel=1e-5)
 
 
-def test_relay_is_flagged_in_bounded_time_with_its_cycle_named():
+def test_relay_is_flagged_in_bounded_time():
     t0 = time.perf_counter()
     c, tr, run, res = zeno_of("checks_relay.yaml")
     assert time.perf_counter() - t0 < 5
-    assert res.verdict == "fail" and res.kind in ("zeno_instant", "chatter")
-    assert tr.t_final == pytest.approx(1.0)         # reaches 0 at t = |x0|
-    assert set(run.instant.cycle) == {"pos->neg", "neg->pos"}
-    assert "pos->neg" in tr.message and "cycle" in tr.message
-    assert ("neg->pos", "pos->neg", "neg->pos") in res.cycles or \
-        ("pos->neg", "neg->pos", "pos->neg") in res.cycles
+    # Each jump state lies just past x = 0, so the relay switches every ~1e-10 s.
+    assert res.verdict == "fail" and res.kind == "chatter"
+    assert run.chatter.t_start == pytest.approx(1.0, abs=1e-6)   # 0 reached at |x0|
     assert res.regularisations == REGULARISATIONS
+
+
+def test_instant_loop_is_flagged_with_its_cycle_named():
+    c, tr, run, res = zeno_of("checks_instant_loop.yaml")
+    assert res.verdict == "fail" and res.kind == "zeno_instant"
+    assert tr.t_final == 0.0
+    assert set(run.instant.cycle) == {"a->b", "b->a"}
+    assert "a->b" in tr.message and "cycle" in tr.message
+    assert ("a->b", "b->a", "a->b") in res.cycles or ("b->a", "a->b", "b->a") in res.cycles
 
 
 def test_strict_relay_chatters_and_slides():

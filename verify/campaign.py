@@ -13,15 +13,10 @@ per-run steps), and records are merged in seed order, so results do not depend o
 the chunk size or on ``workers``.  A consumer may stop early (sequential testing):
 it sees its records in seed order after each chunk and says how many to keep.
 
-The scenario is drawn by :func:`draw_scenario`, which makes exactly the draws of
-:func:`hybrid.scenario.sample_scenario` (same generator calls in the same order) but
-evaluates the distributions' arguments once per campaign instead of once per run;
-the first run of every chunk is compared with ``sample_scenario`` and the chunk falls
-back to it on any difference.
 """
 from __future__ import annotations
 
-__all__ = ["CHUNK_RUNS", "Consumer", "CampaignResult", "Progress", "draw_scenario",
+__all__ = ["CHUNK_RUNS", "Consumer", "CampaignResult", "Progress",
            "run_campaign", "simulate_chunk"]
 
 import math
@@ -32,12 +27,9 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, replace
 from typing import Any, Protocol, Sequence
 
-import numpy as np
-import sympy
 
 from hybrid import CompiledAutomaton, load, compile_automaton, simulate
-from hybrid.model import symbol
-from hybrid.scenario import ScenarioDraw, sample_scenario
+from hybrid.scenario import simulate_scenario
 
 #: Runs per call of the batch simulator (bounds memory: dense output of one chunk).
 CHUNK_RUNS = 500
@@ -67,76 +59,6 @@ class Consumer(Protocol):
 _RECORD_ORDER = {"jumps": 0, "steps": 1, "dense": 2}
 
 
-# ---------------------------------------------------------------- scenario draws
-def _distribution_args(compiled: CompiledAutomaton) -> tuple[list, list]:
-    a = compiled.automaton
-    nominal = {symbol(k): v for k, v in a.parameter_dict.items()}
-
-    def args(dist):
-        return (dist.kind, [float(sympy.N(x.subs(nominal))) for x in dist.args])
-    return ([(name, *args(d)) for name, d in a.scenario.parameters],
-            [(name, *args(d)) for name, d in a.scenario.state])
-
-
-def _one(kind: str, args: list[float], rng: np.random.Generator) -> float:
-    if kind == "uniform":
-        return float(rng.uniform(args[0], args[1]))
-    if kind == "normal":
-        return float(rng.normal(args[0], args[1]))
-    if kind == "choice":
-        return float(args[int(rng.integers(len(args)))])
-    return float(args[0])
-
-
-def draw_scenario(compiled: CompiledAutomaton, seeds: Sequence[int],
-                  _cache: dict | None = None) -> ScenarioDraw:
-    """The draws of :func:`hybrid.scenario.sample_scenario` for ``seeds``, fast.
-
-    Parameters
-    ----------
-    compiled : CompiledAutomaton
-    seeds : sequence of int, one per run
-
-    Returns
-    -------
-    ScenarioDraw
-        ``parameters`` name -> (n,), ``state`` (n, d), ``seeds``.
-    """
-    a = compiled.automaton
-    key = id(compiled)
-    if _cache is not None and key in _cache:
-        pars, states = _cache[key]
-    else:
-        pars, states = _distribution_args(compiled)
-        if _cache is not None:
-            _cache[key] = (pars, states)
-    seeds = tuple(int(s) for s in seeds)
-    n = len(seeds)
-    drawn = {name: np.empty(n) for name, _, _ in pars}
-    state_draws = {name: np.empty(n) for name, _, _ in states}
-    for r, seed in enumerate(seeds):
-        rng = np.random.default_rng(seed)
-        for name, kind, args in pars:
-            drawn[name][r] = _one(kind, args, rng)
-        for name, kind, args in states:
-            state_draws[name][r] = _one(kind, args, rng)
-    P = compiled.parameter_matrix(n, drawn or None)
-    X = compiled.initial_state(P)
-    for name, values in state_draws.items():
-        X[a.state.index(name)] = values
-    return ScenarioDraw(seeds=seeds, parameters=drawn, state=X.T.copy())
-
-
-def _same_draw(x: ScenarioDraw, y: ScenarioDraw) -> bool:
-    if not np.array_equal(x.state, y.state):
-        return False
-    return all(np.array_equal(x.parameters[k], y.parameters.get(k))
-               for k in x.parameters) and set(x.parameters) == set(y.parameters)
-
-
-_ARGS_CACHE: dict = {}
-
-
 def simulate_chunk(compiled: CompiledAutomaton, seeds: Sequence[int] | None,
                    horizon: float, record: str):
     """Simulate one chunk: the scenario runs of ``seeds``, or the nominal run (None).
@@ -145,16 +67,7 @@ def simulate_chunk(compiled: CompiledAutomaton, seeds: Sequence[int] | None,
     """
     if seeds is None:
         return simulate(compiled, horizon=horizon, record=record)
-    draw = draw_scenario(compiled, seeds, _ARGS_CACHE)
-    if seeds:
-        reference = sample_scenario(compiled, list(seeds[:1]))
-        head = ScenarioDraw(seeds=draw.seeds[:1],
-                            parameters={k: v[:1] for k, v in draw.parameters.items()},
-                            state=draw.state[:1])
-        if not _same_draw(head, reference):
-            draw = sample_scenario(compiled, seeds)
-    return simulate(compiled, initial_state=draw.state, parameters=draw.parameters,
-                    seeds=draw.seeds, horizon=horizon, record=record)
+    return simulate_scenario(compiled, seeds, horizon=horizon, record=record)
 
 
 # ---------------------------------------------------------------- chunks

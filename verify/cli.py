@@ -23,8 +23,6 @@ import sys
 import tempfile
 from typing import Sequence
 
-import numpy as np
-
 from hybrid import HybridError, compile_automaton, load, simulate
 from hybrid.scenario import simulate_scenario
 

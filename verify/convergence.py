@@ -752,7 +752,6 @@ def _box_for(a: HybridAutomaton, options: ConvergenceOptions, syms: set,
             except (TypeError, ValueError, IndexError):
                 declared = {}
     box: dict[sympy.Symbol, tuple[float, float]] = {}
-    d = len(a.state)
     values: dict[str, np.ndarray] = {}
     if entries:
         X = np.stack([e.x for e in entries])
@@ -938,7 +937,6 @@ def summarize(a: HybridAutomaton, records: Sequence[EntryRecord],
     method = "re-simulation of every entry with the mode held (exact event location)"
     gtg = detect_go_to_goal(a, options)
     if gtg is not None and entries:
-        P = {n: i for i, n in enumerate(a.parameter_names)}
         bounds, exact, paper, paper_parts = [], [], [], []
         d0s = []
         for e in entries:

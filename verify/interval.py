@@ -204,6 +204,28 @@ def _recip(a):
     return _clean(out_lo, out_hi)
 
 
+def _pow_bounds(x: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of x**n for x >= 0 by repeated correctly rounded
+    multiplication (numpy's vectorised ``power`` may be off by a few ulp)."""
+    lo_acc = np.ones_like(x)
+    hi_acc = np.ones_like(x)
+    base_lo, base_hi = x.copy(), x.copy()
+    first = True
+    while n:
+        if n & 1:
+            if first:
+                lo_acc, hi_acc = base_lo.copy(), base_hi.copy()
+                first = False
+            else:
+                lo_acc = _prod(lo_acc, base_lo, False)
+                hi_acc = _prod(hi_acc, base_hi, True)
+        n >>= 1
+        if n:
+            base_lo = _prod(base_lo, base_lo, False)
+            base_hi = _prod(base_hi, base_hi, True)
+    return np.maximum(lo_acc, 0.0), hi_acc
+
+
 def _powi(a, n: int):
     lo, hi = a
     if n == 0:
@@ -213,19 +235,17 @@ def _powi(a, n: int):
     if n == 1:
         return lo, hi
     with np.errstate(over="ignore", invalid="ignore"):
-        plo = np.power(lo, n)
-        phi = np.power(hi, n)
-    steps = 2
-    plo_d = np.where(lo == 0, plo, _down(plo, steps))
-    plo_u = np.where(lo == 0, plo, _up(plo, steps))
-    phi_d = np.where(hi == 0, phi, _down(phi, steps))
-    phi_u = np.where(hi == 0, phi, _up(phi, steps))
+        alo, ahi = np.abs(lo), np.abs(hi)
+        plo_d, plo_u = _pow_bounds(alo, n)      # |lo|**n
+        phi_d, phi_u = _pow_bounds(ahi, n)      # |hi|**n
     if n % 2:
-        return _clean(plo_d, phi_u)
+        # odd: monotone; x**n = sign(x) |x|**n
+        out_lo = np.where(lo >= 0, plo_d, -plo_u)
+        out_hi = np.where(hi >= 0, phi_u, -phi_d)
+        return _clean(out_lo, out_hi)
     out_lo = np.where(lo >= 0, plo_d, np.where(hi <= 0, phi_d, 0.0))
     out_hi = np.where(lo >= 0, phi_u, np.where(hi <= 0, plo_u, np.maximum(plo_u, phi_u)))
-    out_lo = np.maximum(out_lo, 0.0)
-    return _clean(out_lo, out_hi)
+    return _clean(np.maximum(out_lo, 0.0), out_hi)
 
 
 def _monotone(fn, a, exact_at=None, increasing=True, domain=None, rng=None, ulps=None):

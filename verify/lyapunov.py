@@ -65,6 +65,8 @@ DEFAULT_MAX_BOXES = 40_000
 DEFAULT_SAMPLES = 2000
 #: Local optimisations started from the best samples.
 LOCAL_SEARCHES = 6
+#: States sampled to check an error-coordinate inverse.
+INVERSE_SAMPLES = 16
 #: Steps of the local pattern search from each of those samples.
 LOCAL_ITERATIONS = 60
 #: Digits of the mpmath re-evaluation of a counterexample.
@@ -89,6 +91,8 @@ NORMAL_FORM_MAX_OPS = 4000
 DISPLAY_MAX_OPS = 400
 #: Largest expression expanded as a candidate simplification (nodes).
 EXPAND_MAX_OPS = 1500
+#: Longest V-dot shown in the one-line summary (the JSON has it whole).
+SUMMARY_VDOT_CHARS = 120
 #: The methods, in the order they are tried.
 METHODS = ("sign", "quadratic", "falsify", "sos", "interval")
 SYNTHESIZE = ("off", "auto", "quadratic", "sos")
@@ -489,7 +493,10 @@ class LyapunovResult:
             head += f", {self.method})" if self.method else ")"
         elif self.method:
             head += f" ({self.method})"
-        head += f"; V-dot = {self.vdot}" if self.vdot else ""
+        if self.vdot:
+            shown = self.vdot if len(self.vdot) <= SUMMARY_VDOT_CHARS else \
+                self.vdot[:SUMMARY_VDOT_CHARS] + "..."
+            head += f"; V-dot = {shown}"
         if self.counterexample:
             point = ", ".join(f"{k}={v:.6g}" for k, v in self.counterexample.items())
             what = "V" if self.counterexample_of == "V" else "V-dot"
@@ -500,6 +507,9 @@ class LyapunovResult:
             head += f"; LaSalle {self.lasalle.split(':')[0]}"
         if self.positive_definite != "proved" and self.verdict != "falsified":
             head += f"; V positive definite: {self.positive_definite}"
+        if self.verdict == "unknown" and self.tried:
+            last = self.tried[-1]
+            head += f"; last tried: {last[:100]}{'...' if len(last) > 100 else ''}"
         return head + f" [{self.seconds:.2f} s]"
 
     def details(self) -> list[str]:
@@ -804,7 +814,7 @@ def _simplify(e: sympy.Expr, thorough: bool, deadline: float | None = None) -> s
     args = _sinc_args(e)
 
     def add(x):
-        if x is not None:
+        if x is not None and not x.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
             cands.append(x)
 
     try:
@@ -1037,30 +1047,39 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
 
 
 def _check_inverse(automaton, spec, phi, z, inv, state, consts, box_names, notes):
-    """Numerically check phi(psi(z)) = z at a few points of the z box (a typo guard)."""
+    """Numerically check psi(phi(x)) = x (modulo 2 pi) at a few states of the box: a
+    guard against a wrong inverse (it never decides a verdict)."""
     if not inv:
         return
     rng = np.random.default_rng(0)
-    comp = [_rationalize(p.xreplace(inv).xreplace(consts)) for p in phi]
-    vars_ = sorted(set().union(*[c.free_symbols for c in comp]) | set(z), key=str)
-    pts = []
-    for x in vars_:
-        lo, hi = box_names.get(str(x), (-1.0, 1.0))
-        pts.append(rng.uniform(lo, hi, 16))
-    pts = np.array(pts).T
-    worst = 0.0
+    n = INVERSE_SAMPLES
+    values: dict[sympy.Symbol, np.ndarray] = {}
+    others = set().union(*[p.free_symbols for p in phi],
+                         *[e.free_symbols for e in inv.values()]) - set(consts) - set(z)
+    for x in sorted(others | set(state), key=str):
+        lo, hi = box_names.get(str(x), (-DEFAULT_HALF_WIDTH, DEFAULT_HALF_WIDTH))
+        values[x] = rng.uniform(lo, hi, n)
     try:
-        for zi, c in zip(z, comp):
-            prog = iv.compile_program(c, vars_)
-            val = prog.numeric(pts)
-            err = np.abs(val - pts[:, vars_.index(zi)])
-            err = np.minimum(err, np.abs(np.abs(err) - 2 * np.pi))
-            worst = max(worst, float(np.nanmax(err)) if np.any(np.isfinite(err)) else 0.0)
-    except iv.UnsupportedExpression:
+        for zi, p in zip(z, phi):
+            e = _rationalize(p.xreplace(consts))
+            vs = sorted(e.free_symbols, key=str)
+            values[zi] = iv.compile_program(e, vs).numeric(
+                np.array([values[v] for v in vs]).T if vs else np.zeros((n, 0)))
+        worst = 0.0
+        for x, e in inv.items():
+            e = _rationalize(e.xreplace(consts))
+            vs = sorted(e.free_symbols, key=str)
+            got = iv.compile_program(e, vs).numeric(
+                np.array([values[v] for v in vs]).T if vs else np.zeros((n, 0)))
+            diff = np.abs(got - values[x])
+            diff = np.minimum(diff, np.abs(np.mod(diff + np.pi, 2 * np.pi) - np.pi))
+            if np.any(np.isfinite(diff)):
+                worst = max(worst, float(np.nanmax(diff)))
+    except (iv.UnsupportedExpression, KeyError, ValueError):
         return
     if worst > 1e-6:
         notes.append(f"the inverse does not invert the error coordinates: "
-                     f"|phi(psi(z)) - z| = {worst:.3g} at a sample point")
+                     f"|psi(phi(x)) - x| = {worst:.3g} at a sample state")
 
 
 # =========================================================================== analysis
@@ -1134,11 +1153,11 @@ def _confirm(problem: ModeProblem, g: sympy.Expr, x, definite: bool):
 
 
 def _exact_value(g, problem, x):
-    """Exact sympy value at a point (rational), or None if it does not reduce to a number."""
+    """The exact value at a point (floats taken exactly) if it is a rational number or
+    sympy proves it zero; else None."""
     subs = {v: sympy.Rational(t) for v, t in zip(problem.variables, x)}
     try:
-        val = sympy.nsimplify(g.xreplace(subs)) if False else g.xreplace(subs)
-        val = sympy.simplify(val) if not val.is_Number else val
+        val = g.xreplace(subs)
         if val.is_Number:
             return val
         if val.is_zero:
@@ -1498,7 +1517,6 @@ def _try_quadratic(g: sympy.Expr, problem: ModeProblem, out: _Outcome, role: str
         out.tried.append("quadratic form: not a quadratic form of x - x*")
         return
     neg = [[-x for x in row] for row in m]
-    n = len(m)
     if syn.is_positive_definite(neg):
         out.prove_definite("quadratic form (LMI, exact)",
                            {"matrix": [[float(x) for x in row] for row in m],
@@ -1932,27 +1950,37 @@ def _analyze(g: sympy.Expr, problem: ModeProblem, options: LyapunovOptions, role
             out.falsify_semi({}, val)
         return out
     methods = options.methods
+
+    def run(name, fn, *args):
+        # a failing method decides nothing; the others still run
+        try:
+            fn(*args)
+        except (KeyboardInterrupt, MemoryError):
+            raise
+        except Exception as exc:  # noqa: BLE001 - reported in `tried`
+            out.tried.append(f"{name}: failed ({type(exc).__name__}: {exc})")
+
     if "sign" in methods:
-        _try_sign(g, problem, out, role)
+        run("sign analysis", _try_sign, g, problem, out, role)
         if out.done:
             return out
     if "quadratic" in methods:
-        _try_quadratic(g, problem, out, role)
+        run("quadratic form", _try_quadratic, g, problem, out, role)
         if out.done:
             return out
     if "falsify" in methods and out.semi == "unknown":
-        _try_falsify(g, problem, out, options, deadline, role)
+        run("falsification", _try_falsify, g, problem, out, options, deadline, role)
         if out.done:
             return out
     if "sos" in methods and out.definite == "unknown" and time.perf_counter() < deadline:
-        _try_sos(g, problem, out, True, deadline)
+        run("SOS", _try_sos, g, problem, out, True, deadline)
         if out.semi == "unknown" and time.perf_counter() < deadline and \
                 out.definite == "unknown":
-            _try_sos(g, problem, out, False, deadline)
+            run("SOS", _try_sos, g, problem, out, False, deadline)
         if out.done:
             return out
     if "interval" in methods and (out.definite == "unknown" or out.semi == "unknown"):
-        _try_interval(g, problem, out, role, options, deadline)
+        run("interval", _try_interval, g, problem, out, role, options, deadline)
     return out
 
 
@@ -2061,10 +2089,13 @@ def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions
     v0s = _simplify(v0, thorough=True) if v0 != 0 else v0
     if v0s != 0 and v0s.is_number and not problem.free_vars:
         pd = _Outcome()
-        pd.falsify_definite(_point_dict(problem, problem.star_vector()), float(-v0s))
-        pd.tried.append(f"V(x*) = {v0s} != 0: V is not positive definite around the "
-                        "declared equilibrium (give the equilibrium or error coordinates "
-                        "where V vanishes)")
+        finite = v0s.is_extended_real and v0s.is_finite
+        pd.falsify_definite(_point_dict(problem, problem.star_vector()),
+                            float(-v0s) if finite else None)
+        what = f"V(x*) = {v0s} != 0" if finite else "V is undefined at x*"
+        pd.tried.append(f"{what}: V is not positive definite around the declared "
+                        "equilibrium (give the equilibrium or error coordinates where V "
+                        "vanishes)")
     else:
         pd = _analyze(-v, problem, options, "V", t0 + options.seconds / 3)
     vd_options = options
@@ -2349,6 +2380,20 @@ def _switched_structure(automaton, names, mats, variables, center):
 
 # =========================================================================== entry
 
+def _guarded_mode_result(automaton, mode, options, **kw) -> LyapunovResult:
+    """A mode's result; an unexpected failure makes it ``unknown`` (never a proof)."""
+    t0 = time.perf_counter()
+    try:
+        return _mode_result(automaton, mode, options, **kw)
+    except (ModelError, KeyboardInterrupt, MemoryError):
+        raise
+    except Exception as exc:  # noqa: BLE001 - reported in the result
+        return LyapunovResult(mode=mode, verdict="unknown", property="none", method="",
+                              vdot="", tried=(f"analysis failed: {type(exc).__name__}: "
+                                              f"{exc}",),
+                              seconds=time.perf_counter() - t0)
+
+
 def check_lyapunov(automaton: HybridAutomaton,
                    options: LyapunovOptions | None = None) -> tuple[LyapunovResult, ...]:
     """The Lyapunov verdict of every checked mode (and of the switched certificate).
@@ -2387,7 +2432,7 @@ def check_lyapunov(automaton: HybridAutomaton,
         spec = options.coordinates_for(m)
         has = mode.lyapunov is not None or (spec is not None and spec.lyapunov is not None)
         if has:
-            results.append(_mode_result(automaton, m, options))
+            results.append(_guarded_mode_result(automaton, m, options))
             continue
         if options.synthesize == "off":
             raise _err(automaton, "modes", f"mode {m!r} has no lyapunov candidate; give "
@@ -2401,8 +2446,8 @@ def check_lyapunov(automaton: HybridAutomaton,
                 method="synthesis", vdot="", certificate=_jsonable(info),
                 tried=(info.get("synthesis", ""),), seconds=time.perf_counter() - t0))
             continue
-        r = _mode_result(automaton, m, options, candidate=v, extra_cert=info,
-                         method_prefix="synthesized V; ")
+        r = _guarded_mode_result(automaton, m, options, candidate=v, extra_cert=info,
+                                 method_prefix="synthesized V; ")
         results.append(replace(r, seconds=time.perf_counter() - t0))
     if options.switched != "none":
         sw = _switched_result(automaton, modes, options)

@@ -296,7 +296,7 @@ class MLFResult:
         bound = (f"P(violation) <= {self.violation_probability_upper:.3g} at "
                  f"{self.confidence:.0%} confidence")
         text = (f"mlf {','.join(self.modes)}: {self.verdict} -- {self.violations} "
-                f"violating of {self.samples} runs; {bound}")
+                f"violating of {_runs(self.samples)}; {bound}")
         if self.incomplete:
             text += f"; {self.incomplete} incomplete"
         if self.first_violation:
@@ -304,6 +304,10 @@ class MLFResult:
             text += (f"; first: seed {fv['seed']}, {fv['kind']} of V_{fv['mode']} at "
                      f"t={fv['t']:.6g} s ({fv['reference']:.6g} -> {fv['value']:.6g})")
         return text
+
+
+def _runs(n: int) -> str:
+    return f"{n} run" if n == 1 else f"{n} runs"
 
 
 #: Most violating seeds listed in a report.
@@ -366,7 +370,8 @@ def summarize(runs: Sequence[MLFRun], options: MLFOptions, *,
         f"condition {relax_text}; the start of a run counts as the first switch into "
         f"the initial mode. ")
     if k:
-        explanation += (f"{k} runs violate the condition, e.g. seed {first['seed']}: "
+        explanation += (f"{_runs(k)} violate{'s' if k == 1 else ''} the condition, "
+                        f"e.g. seed {first['seed']}: "
                         f"{first['description']}. ")
     else:
         explanation += "No run violates the condition. "
@@ -374,7 +379,7 @@ def summarize(runs: Sequence[MLFRun], options: MLFOptions, *,
                     f"{upper:.3g} with confidence {c:g} (exact one-sided "
                     f"Clopper-Pearson). ")
     if m:
-        explanation += (f"{m} runs ended before the horizon ({statuses}) without a "
+        explanation += (f"{_runs(m)} ended before the horizon ({statuses}) without a "
                         f"violation up to their end; they are not counted as "
                         f"violations, which leaves the verdict unknown (bound on "
                         f"violation-or-incomplete: {upper_all:.3g}). ")

@@ -185,7 +185,7 @@ class Report:
         return "\n".join(lines) + "\n"
 
     def _footer(self) -> str:
-        sims = "; ".join(f"{c['runs']} runs x {c['horizon']:g} s in {c['seconds']:.1f} s"
+        sims = "; ".join(f"{c['runs']} run{'' if c['runs'] == 1 else 's'} x {c['horizon']:g} s in {c['seconds']:.1f} s"
                          + (f" ({c['workers']} workers)" if c.get("workers", 1) > 1
                             else "") for c in self.campaigns)
         return (f"exit status {self.exit_code} ({self.verdict}); {self.seconds:.1f} s"

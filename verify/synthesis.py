@@ -372,7 +372,7 @@ def common_quadratic_lyapunov(mats: Sequence) -> CommonQuadraticResult:
     mats = [[[to_fraction(x) for x in row] for row in a] for a in mats]
     res = _cqlf_primal(mats)
     if res is not None:
-        p, e1, e2 = res
+        p, _, e2 = res
         return CommonQuadraticResult(True, tuple(map(tuple, p)), margin=e2,
                                      verified="exact rational arithmetic (LDL^T pivots)",
                                      message="common P > 0 with A_i^T P + P A_i < 0")
@@ -880,7 +880,7 @@ def _sos_verify(pd, basis, gpolys, mbasis, hpolys, lam_basis, ell, positive, tv,
     # linear terms in k_j come only from lambda_j's constant times -2 k_j: fix them
     if pairs and zero in lam_basis:
         c0 = lam_basis.index(zero)
-        for j, (_, s, k) in enumerate(pairs):
+        for j, (_, _, k) in enumerate(pairs):
             mk = [0] * nv
             mk[gens.index(k)] = 1
             r = rest.get(tuple(mk), Fraction(0))

@@ -589,7 +589,7 @@ def _symbolic_edge(a, k: int, m: int) -> str | None:
     mode drives it to fire (its rate along that flow is negative): sliding, chatter
     or an instant loop.  On the boundary with a rate >= 0 the flow leaves: "never".
     """
-    tk, tm = a.transitions[k], a.transitions[m]
+    tm = a.transitions[m]
     if tm.provided is not None:
         return None
     try:

@@ -232,6 +232,33 @@ checks:
         x: [1.79, 1.89]
         y: [7.73, 7.83]
         theta: [-3, 3]
+    # Error coordinates (docs/lyapunov.md): TT in the Frenet frame of the circle, with
+    # the polar angle phi completing the inverse; GG in (d, thR); OA in its heading
+    # error.
+    coordinates:
+      TT:
+        error: {e: e, th: th, phi: "atan2(y, x)"}
+        inverse:
+          x: (Rc - e)*cos(phi)
+          y: (Rc - e)*sin(phi)
+          theta: th + phi + pi/2
+        domain: {e: [-1, 1], th: [-3, 3], phi: [-3.1, 3.1]}
+        free: [phi]
+      GG:
+        error: {d: d, thR: thR}
+        inverse: {x: xt - d*cos(theta + thR), y: yt - d*sin(theta + thR)}
+        domain: {d: [0, 4], thR: [-3, 3]}
+      OA:
+        error: {e_oa: e_oa}
+        domain: {e_oa: [-3.1, 3.1]}
+      GO:                  # turning on the spot: only the heading error th matters
+        error: {e: e, th: th, phi: "atan2(y, x)"}
+        inverse:
+          x: (Rc - e)*cos(phi)
+          y: (Rc - e)*sin(phi)
+          theta: th + phi + pi/2
+        domain: {e: [-0.1, 0.1], th: [-3, 3], phi: [-3.1, 3.1]}
+        free: [e, phi]
   mlf:
     samples: 1000
     horizon: 45

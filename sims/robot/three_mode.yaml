@@ -215,6 +215,17 @@ checks:
         x: [12, 12.5]
         y: [-0.05, 0.05]
         theta: [-3, 3]
+    # The paper proves GG in the robot-target frame (d, thR) and OA in the heading
+    # error of the limit-cycle field; the analyzer derives the error dynamics by the
+    # chain rule and proves in them (docs/lyapunov.md).
+    coordinates:
+      GG:
+        error: {d: d, thR: thR}
+        inverse: {x: xt - d*cos(theta + thR), y: yt - d*sin(theta + thR)}
+        domain: {d: [0, 4], thR: [-3, 3]}
+      OA:
+        error: {e_oa: e_oa}
+        domain: {e_oa: [-3.1, 3.1]}
   mlf:
     samples: 1000
     horizon: 40
