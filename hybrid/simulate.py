@@ -28,7 +28,7 @@ import numpy as np
 from . import events, rk
 from .compile import CompiledAutomaton, compile_automaton
 from .model import HybridAutomaton, SimulationSettings
-from .trace import STATUS_CODES, BatchResult, Jump, Segment, Status, Trace
+from .trace import STATUS_CODES, BatchResult, BatchTables, Jump, Segment, Status, Trace
 
 #: Absolute part of the band around zero inside which a guard just crossed counts as
 #: "on the surface it came through"; the relative part is 10 event tolerances times
@@ -451,7 +451,8 @@ class _Run:
                            registers=self.R.T.copy(),
                            mode=tuple(names[q] for q in self.mode),
                            n_jumps=self.jumps.copy(), messages=tuple(self.message),
-                           build=builder, seeds=None if seeds is None else tuple(seeds))
+                           build=builder, seeds=None if seeds is None else tuple(seeds),
+                           build_tables=builder.tables)
 
 
 class _DenseContext:
@@ -530,6 +531,32 @@ class _TraceBuilder:
         jp = {k: v[jorder] for k, v in jp.items()}
         jbounds = np.searchsorted(jp["run"], np.arange(len(self.t) + 1))
         self._index = (st, bounds, jp, jbounds)
+
+    def tables(self) -> BatchTables:
+        """The flat arrays of every run (:class:`hybrid.trace.BatchTables`)."""
+        if self._index is None:
+            self._prepare()
+        st, bounds, jp, jbounds = self._index
+        n = len(self.t)
+        n_seg = np.diff(jbounds) + 1
+        offset = np.concatenate([[0], np.cumsum(n_seg)])
+        g = int(offset[-1])
+        d, m = self.X0.shape[0], self.R0.shape[0]
+        seg_mode = np.empty(g, dtype=int)
+        seg_t, seg_x, seg_r = np.empty(g), np.empty((g, d)), np.empty((g, m))
+        first = offset[:-1]
+        seg_mode[first], seg_t[first] = self.mode0, self.t0
+        seg_x[first], seg_r[first] = self.X0.T, self.R0.T
+        rows = offset[jp["run"]] + jp["j"]
+        targets = np.array([self.a.mode_index(tr.target) for tr in self.a.transitions],
+                           dtype=int)
+        seg_mode[rows] = targets[jp["k"]] if len(rows) else seg_mode[rows]
+        seg_t[rows], seg_x[rows], seg_r[rows] = jp["t"], jp["xa"], jp["ra"]
+        return BatchTables(step_run=st["run"], step_segment=offset[st["run"]] + st["j"],
+                           t0=st["t0"], h=st["h"], theta=st["theta"], y0=st["y0"],
+                           y1=st["y1"], Q=st["Q"], segment_offset=offset,
+                           segment_mode=seg_mode, segment_t=seg_t, segment_x=seg_x,
+                           segment_registers=seg_r, parameters=self.P.T.copy())
 
     def __call__(self, i: int) -> Trace:
         if not 0 <= i < len(self.t):

@@ -7,7 +7,7 @@ mode is a segment of one point.
 """
 from __future__ import annotations
 
-__all__ = ["Status", "Jump", "Segment", "Trace", "BatchResult"]
+__all__ = ["Status", "Jump", "Segment", "Trace", "BatchResult", "BatchTables", "RowsAt"]
 
 import enum
 from dataclasses import dataclass, field
@@ -174,6 +174,101 @@ class Trace:
 
 
 @dataclass(frozen=True)
+class BatchTables:
+    """A whole batch as flat arrays, for analyzers that work on all runs at once.
+
+    Steps (s of them, sorted by run, then in time): ``step_run`` (s,), ``step_segment``
+    (s,) global segment index, ``t0``, ``h``, ``theta`` (s,) (the step covers
+    [t0, t0 + theta*h]), ``y0``, ``y1`` (s, d), ``Q`` (s, d, 4) or None (recorded
+    without dense output).
+
+    Segments (g of them; run i owns ``segment_offset[i]`` to ``segment_offset[i+1]``,
+    in hybrid-time order): ``segment_mode`` (g,) mode index, ``segment_t``
+    (g,) start time, ``segment_x`` (g, d) start state, ``segment_registers`` (g, m).
+
+    ``parameters`` (n, k) per run.  The same numbers as :meth:`BatchResult.trace`.
+    """
+
+    step_run: np.ndarray
+    step_segment: np.ndarray
+    t0: np.ndarray
+    h: np.ndarray
+    theta: np.ndarray
+    y0: np.ndarray
+    y1: np.ndarray
+    Q: np.ndarray | None
+    segment_offset: np.ndarray
+    segment_mode: np.ndarray
+    segment_t: np.ndarray
+    segment_x: np.ndarray
+    segment_registers: np.ndarray
+    parameters: np.ndarray
+
+    def sample(self, per_step: int = 8, segments: np.ndarray | None = None
+               ) -> tuple[np.ndarray, ...]:
+        """Points of segments as :meth:`Segment.sample` gives them, all runs at once.
+
+        Parameters
+        ----------
+        per_step : int
+            Points per step on the dense output.
+        segments : (g,) bool, optional
+            Which segments to sample (default all).
+
+        Returns
+        -------
+        t : (k,) times; x : (k, d) states; segment : (k,) global segment index; the
+        points ordered by segment, then time (segment start first).
+        """
+        g = len(self.segment_t)
+        keep = np.ones(g, bool) if segments is None else np.asarray(segments, bool)
+        steps = np.flatnonzero(keep[self.step_segment])
+        dense = self.Q is not None and per_step > 1
+        p = per_step if dense else 1
+        if dense and steps.size:
+            theta = np.linspace(0.0, 1.0, per_step + 1)[1:]
+            th = theta[:, None] * self.theta[None, steps]                 # (p, s)
+            Qt = self.Q[steps].transpose(1, 0, 2)
+            y0t, h = self.y0[steps].T, self.h[steps]
+            ys = np.stack([rk.dense_state(y0t, Qt, h, row) for row in th])
+            t_pts = (self.t0[None, steps] + th * h[None, :]).T.ravel()
+            x_pts = ys.transpose(2, 0, 1).reshape(-1, ys.shape[1])
+        else:
+            t_pts = self.t0[steps] + self.theta[steps] * self.h[steps]
+            x_pts = self.y1[steps]
+        # Steps are sorted by segment, so each kept segment's points are its start
+        # followed by its steps' points: place the starts, the rest fills in order.
+        chosen = np.flatnonzero(keep)
+        count = np.bincount(self.step_segment[steps], minlength=g)[chosen] * p
+        start_pos = np.arange(chosen.size) + np.concatenate([[0], np.cumsum(count)[:-1]])
+        total = chosen.size + t_pts.size
+        is_start = np.zeros(total, bool)
+        is_start[start_pos] = True
+        t = np.empty(total)
+        x = np.empty((total, self.segment_x.shape[1]))
+        seg = np.empty(total, dtype=int)
+        t[start_pos], x[start_pos], seg[start_pos] = (self.segment_t[chosen],
+                                                     self.segment_x[chosen], chosen)
+        t[~is_start], x[~is_start] = t_pts, x_pts
+        seg[~is_start] = np.repeat(self.step_segment[steps], p)
+        return t, x, seg
+
+
+class RowsAt:
+    """Rows of a table (g, m) at indices (k,), gathered only when read.
+
+    Compiled functions read ``R[i]`` / ``P[i]`` for the rows they use only, so passing
+    ``RowsAt(table, index)`` instead of ``table[index].T`` skips the unused rows.
+    """
+
+    def __init__(self, table: np.ndarray, index: np.ndarray):
+        self.table, self.index = table, index
+
+    def __getitem__(self, i: int) -> np.ndarray:
+        return self.table[self.index, i]
+
+
+@dataclass(frozen=True)
 class BatchResult:
     """Every run of a batch: final values as arrays, traces on demand.
 
@@ -191,9 +286,17 @@ class BatchResult:
     messages: tuple[str, ...]
     build: Callable[[int], Trace] = field(repr=False, compare=False)
     seeds: tuple[int | None, ...] | None = None
+    build_tables: Callable[[], BatchTables] | None = field(default=None, repr=False,
+                                                           compare=False)
 
     def __len__(self) -> int:
         return len(self.status)
+
+    def tables(self) -> BatchTables:
+        """All runs as flat arrays (see :class:`BatchTables`)."""
+        if self.build_tables is None:
+            raise ValueError("this BatchResult was built without its tables")
+        return self.build_tables()
 
     def trace(self, i: int) -> Trace:
         return self.build(i)

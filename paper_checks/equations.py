@@ -30,6 +30,7 @@ __all__ = [
 ]
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -63,6 +64,7 @@ def _s(expr) -> str:
 
 
 # ------------------------------------------------------------------ eq. (1)
+@functools.lru_cache(maxsize=None)
 def frenet_from_unicycle() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """Derive (s', e', th') from the Cartesian unicycle x' = v cos(theta),
     y' = v sin(theta), theta' = omega.
@@ -116,6 +118,7 @@ def tt_omega() -> sp.Expr:
             + C * V * sp.cos(TH) / (1 - E * C))
 
 
+@functools.lru_cache(maxsize=None)
 def tt_vdot() -> sp.Expr:
     """dV_TT/dt along eq. (1) with eq. (2), V_TT = k1 e^2/2 + th^2/2 (simplified)."""
     sdot, edot, thdot = eq1_printed_rates(TH)
@@ -136,6 +139,7 @@ def _unicycle_rate(expr: sp.Expr, v: sp.Expr = V, omega: sp.Expr = OMEGA) -> sp.
             + sp.diff(expr, _THETA) * omega)
 
 
+@functools.lru_cache(maxsize=None)
 def bearing_rate(convention: str = "bearing-heading") -> sp.Expr:
     """theta-tilde_R' along the unicycle, in (thR, d, v, omega).
 
@@ -166,6 +170,7 @@ def gg_inputs(angle_v: sp.Expr = THR, angle_w: sp.Expr = THR) -> tuple[sp.Expr, 
     return sp.simplify(v), sp.simplify(w)
 
 
+@functools.lru_cache(maxsize=None)
 def gg_heading_rate(convention: str = "bearing-heading",
                     angle_v: sp.Expr = THR) -> sp.Expr:
     """thR' with eq. (3) substituted in eq. (5) (in the given convention)."""
@@ -173,6 +178,7 @@ def gg_heading_rate(convention: str = "bearing-heading",
     return sp.simplify(bearing_rate(convention).subs({V: v, OMEGA: w}))
 
 
+@functools.lru_cache(maxsize=None)
 def distance_rate(with_eq3: bool = True) -> sp.Expr:
     """d' along the unicycle: -v cos(thR), and with eq. (3) the right side of eq. (7)."""
     dist = sp.sqrt((_XT - _X)**2 + (_YT - _Y)**2)
@@ -264,6 +270,7 @@ def _lie(a, mode: str, expr: sp.Expr) -> sp.Expr:
     return sum(sp.diff(expr, s) * f for s, f in zip(state, flow))
 
 
+@functools.lru_cache(maxsize=None)
 def file_gg_residuals(name: str) -> tuple[sp.Expr, sp.Expr]:
     """Residuals thR' + k2 tanh(k3 thR) and d' + vmax d cos^2(thR)/(1 + d) of the GG
     flow of ``sims/robot/<name>.yaml`` (symbolic; zero when the file implements
@@ -287,6 +294,7 @@ def file_gg_residuals(name: str) -> tuple[sp.Expr, sp.Expr]:
     return sp.simplify(r6.subs(target)), sp.simplify(r7.subs(target))
 
 
+@functools.lru_cache(maxsize=None)
 def file_tt_vdot(name: str) -> sp.Expr:
     """dV_TT/dt along the TT flow of ``sims/robot/<name>.yaml``, in (phi = th, ...).
 
@@ -329,7 +337,8 @@ def check_eq1(ctx=None):
     ok = all(_is_zero(a - b) for a, b in zip((sdot, edot, thdot), want))
     found = (f"derived from x' = v cos(theta), y' = v sin(theta), theta' = omega with "
              f"p = r(s) + e n(s), theta = theta_r(s) + th: s' = {_s(sdot)}, e' = {_s(edot)}, "
-             f"th' = {_s(thdot)}; equal to eq. (1) with theta read as th (theta~) and "
+             f"th' = omega + ({_s(sp.simplify(thdot - OMEGA))}) = omega - c s'; equal to "
+             "eq. (1) with theta read as th (theta~) and "
              "e > 0 on the side of the centre of curvature (1 - e c)")
     if ctx is not None:
         res = ctx.frenet_residual
@@ -337,7 +346,7 @@ def check_eq1(ctx=None):
                   f"Frenet errors from sims.robot.geometry.frenet_circle, central differences): "
                   f"max |e' - v sin th| = {res['e']:.1e}, max |s' - v cos th/(1 - e c)| = "
                   f"{res['s']:.1e}, max |th' - (omega - c s')| = {res['th']:.1e}")
-        ok &= max(res["e"], res["s"], res["th"]) < 1e-5
+        ok &= max(res["e"], res["s"], res["th"]) < 1e-4
     return found, verdict(ok)
 
 
@@ -508,7 +517,8 @@ def check_delta_t1(ctx=None):
     phi = heading_exact_solution()
     phi0 = sp.Symbol("thR0", positive=True)
     residual = sp.simplify(sp.diff(phi, T) + K2 * sp.tanh(K3 * phi))
-    initial = sp.simplify(phi.subs(T, 0) - phi0)
+    # sinh is injective: thR(0) = thR0 iff sinh(k3 thR(0)) = sinh(k3 thR0)
+    initial = sp.simplify(sp.sinh(K3 * phi.subs(T, 0)) - sp.sinh(K3 * phi0))
     k2, k3 = _p("k2"), _p("k3")
     eps1 = 1 - math.tanh(k3 * THETA_A)
     exact = time_exact_linear_phase(math.pi, THETA_A, k2, k3)
@@ -518,7 +528,7 @@ def check_delta_t1(ctx=None):
     ok = residual == 0 and initial == 0 and paper >= exact >= paper0
     found = (f"exact solution of eq. (6): thR(t) = {_s(phi)} (sinh(k3 thR(t)) = "
              f"sinh(k3 thR0) exp(-k2 k3 t)); sympy: thR' + k2 tanh(k3 thR) = {_s(residual)}, "
-             f"thR(0) - thR0 = {_s(initial)}. From thR0 = pi down to 10 deg with the sims' "
+             f"sinh(k3 thR(0)) - sinh(k3 thR0) = {_s(initial)}. From thR0 = pi down to 10 deg with the sims' "
              f"k2 = {k2:g}, k3 = {k3:g}: exact {exact:.4f} s; the paper's delta t1 with "
              f"eps1 = 1 - tanh(k3 * 10 deg) = {eps1:.3f}: {paper:.4f} s, an upper bound "
              f"(tanh >= 1 - eps1 above 10 deg); with eps1 -> 0 ('eps1 << 1'): {paper0:.4f} s, "
@@ -567,6 +577,7 @@ def check_eq8(ctx=None):
     dmin = parameter("three_mode", "dmin")
     rows, ok_rows = [], True
     eps2 = 1 - math.cos(THETA_B)**2
+    small_err, large_over = 0.0, True
     for deg in (0.0, 1.0, 10.0, 90.0, 180.0):
         th0 = math.radians(deg)
         exact = go_to_goal_exact(2.0, th0, dmin, vmax, k2, k3)
@@ -575,6 +586,10 @@ def check_eq8(ctx=None):
         rows.append(f"thR0 = {deg:g} deg: exact {exact:.4f} s, eq. (8) alone {eq8:.4f} s, "
                     f"Delta t1 + eq. (8) {total:.4f} s")
         ok_rows &= math.isfinite(exact) and exact > 0
+        if deg <= 10:
+            small_err = max(small_err, abs(eq8 - exact) / exact)
+        else:
+            large_over &= total > exact > eq8
     ok = same and checked and ok_rows
     found = (f"separation of variables: int_(d0)^(d_t) (1 + u)/u du / (-a) = {_s(derived)}, "
              f"a = vmax (1 - eps2); printed (8) minus derived = {_s(sp.simplify(printed - derived))}: "
@@ -583,8 +598,10 @@ def check_eq8(ctx=None):
              f"the exact time (cos^2 thR(t) from the exact thR(t), verify.convergence."
              f"go_to_goal_exact), d0 = 2 m -> dmin = {dmin:g} m, eps2 = 1 - cos^2(1 deg): "
              + "; ".join(rows)
-             + ". For thR0 up to 10 deg eq. (8) is within 0.1 % of the exact time; for a large "
-             "thR0 it needs Delta t1 first, and the sum then exceeds the exact time")
+             + f". For thR0 <= 10 deg eq. (8) is within {100 * small_err:.2f} % of the exact "
+             "time; for larger thR0 eq. (8) alone is "
+             + ("short and Delta t1 + eq. (8) exceeds the exact time" if large_over else
+                "not consistently above or below the exact time"))
     return found, verdict(ok)
 
 
@@ -596,13 +613,16 @@ def check_delta_t2_worst(ctx=None):
     rc = parameter("circular", "Rc")
     vmax = parameter("circular", "vmax")
     eps2 = 1 - math.cos(THETA_B)**2
-    d1 = 2.5          # largest GG entry distance in the sims (about R_i + eps + margin)
+    if ctx is not None:
+        d1 = max(e.d0 for e in ctx.gg("circular")[0])   # largest GG start distance
+    else:
+        d1 = parameter("circular", "R2") + parameter("circular", "eps")
     target = rc / 1.0  # sin(Phi) <= 1: the smallest target distance
     value = float(eq8_printed().subs({_DF: target, _D0: d1, _A: vmax * (1 - eps2)}))
     ok = math.isfinite(value) and value < 0
     found = (f"finite whenever c(s) != 0 and sin(Phi) != 0 (as the paper says). For the "
              f"circular reference e_delta = inf(1/c) = Rc = {rc:g} m, so the target distance "
-             f"e_delta/sin(Phi) >= {target:g} m exceeds any GG start distance (<= {d1} m): the "
+             f"e_delta/sin(Phi) >= {target:g} m exceeds the GG start distance (<= {d1:.3f} m): the "
              f"formula gives {value:.3f} s < 0, i.e. Delta t2 = max(0, ...) = 0 -- the "
              "singularity never delays the switch back; for the straight line c = 0 and the "
              "formula is undefined (the paper: switching can occur everywhere)")

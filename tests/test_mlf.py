@@ -153,3 +153,19 @@ def test_incomplete_runs_leave_the_verdict_unknown():
     r = summarize(runs, opts, replay=lambda s: {"simulate": f"sim {s}", "plot": f"p {s}"})
     assert r.verdict == "fail" and r.first_violation["seed"] == 3
     assert r.first_violation["replay"]["simulate"] == "sim 3"
+
+
+@pytest.mark.parametrize("path, modes", [
+    (os.path.join(ROOT, "sims", "robot", "hard_switching.yaml"), ("TT", "OA")),
+    (os.path.join(ROOT, "sims", "robot", "three_mode.yaml"), ("TT", "GG")),
+])
+def test_batch_check_gives_the_records_of_the_per_trace_check(path, modes):
+    from verify.mlf import MLFOptions, check_batch, check_run
+    c = compile_automaton(load(path))
+    opts = MLFOptions(modes=modes, samples=12, horizon=30, relax=0.01)
+    result = simulate_scenario(c, range(12), horizon=30)
+    batch = check_batch(c, result, opts)
+    singles = [check_run(c, result.trace(i), opts) for i in range(12)]
+    assert batch == singles
+    if "hard" in path:
+        assert all(r.violation is not None for r in batch)

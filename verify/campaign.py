@@ -32,7 +32,7 @@ from hybrid import CompiledAutomaton, load, compile_automaton, simulate
 from hybrid.scenario import simulate_scenario
 
 #: Runs per call of the batch simulator (bounds memory: dense output of one chunk).
-CHUNK_RUNS = 500
+CHUNK_RUNS = 1000
 #: Chunks in flight per worker (look-ahead; small so that early stopping is cheap).
 IN_FLIGHT_PER_WORKER = 2
 #: Minimum seconds between two redraws of the progress bar.
@@ -51,6 +51,10 @@ class Consumer(Protocol):
     record: str
 
     def analyze(self, compiled: CompiledAutomaton, trace) -> Any: ...
+
+    # Optional: ``analyze_batch(compiled, result, offset, count) -> list`` gives the
+    # records of the first ``count`` runs of a chunk at once, the same as ``analyze``
+    # on each run's trace; the campaign uses it when a consumer has it.
 
     def keep(self, records: Sequence[Any]) -> int | None:
         """None to go on; else the number of records (in seed order) to keep and stop."""
@@ -80,6 +84,11 @@ def _chunk_task(compiled: CompiledAutomaton, offset: int, seeds: tuple[int, ...]
     out: list[list[Any]] = []
     for consumer in consumers:
         need = max(0, min(len(result), consumer.samples - offset))
+        batch = getattr(consumer, "analyze_batch", None)
+        if batch is not None:
+            # A consumer that works on the whole chunk at once skips the traces.
+            out.append(batch(compiled, result, offset, need) if need else [])
+            continue
         # Index runs in the whole campaign, not in the chunk.
         out.append([consumer.analyze(compiled, replace(result.trace(i), index=offset + i))
                     for i in range(need)])

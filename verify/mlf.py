@@ -27,7 +27,7 @@ on violations, the bound on "violation or incomplete".  Under sequential testing
 """
 from __future__ import annotations
 
-__all__ = ["MLFOptions", "Violation", "MLFRun", "MLFResult", "MLFConsumer",
+__all__ = ["MLFOptions", "Violation", "MLFRun", "MLFResult", "MLFConsumer", "check_batch",
            "check_run", "summarize", "RTOL_CHECK", "ATOL_CHECK", "PER_STEP"]
 
 from collections import Counter
@@ -36,7 +36,8 @@ from typing import Sequence
 
 import numpy as np
 
-from hybrid import CompiledAutomaton, Status, Trace
+from hybrid import BatchResult, CompiledAutomaton, Status, Trace
+from hybrid.trace import RowsAt
 
 from .stats import SPRT, SPRTDecision, clopper_pearson_upper, sprt_decide
 
@@ -157,10 +158,22 @@ def _check_mode(compiled: CompiledAutomaton, trace: Trace, mode: str,
     t, X, R, ids = pts
     P = np.repeat(np.asarray(trace.parameters, float).reshape(-1, 1), len(t), axis=1)
     V = np.asarray(fn(t, X, R, P), float)
+    return _first_violation(t, V, ids, mode, trace.seed, trace.index, options)
+
+
+def _first_violation(t: np.ndarray, V: np.ndarray, ids: np.ndarray, mode: str,
+                     seed: int | None, run: int, options: MLFOptions
+                     ) -> tuple[Violation | None, int, int]:
+    """The earliest violation in one run's samples of one mode.
+
+    t, V, ids : (k,) times, values of V_mode and segment ids of the samples of every
+    segment in ``mode``, ordered by segment then time.
+    Returns (violation or None, number of switch-ins, number of samples).
+    """
     found: list[Violation] = []
 
     def violation(kind, i, ref_t, ref, limit):
-        found.append(Violation(trace.seed, trace.index, mode, kind, float(t[i]),
+        found.append(Violation(seed, run, mode, kind, float(t[i]),
                                float(V[i]), float(ref_t), float(ref), float(limit)))
 
     bad = ~np.isfinite(V)
@@ -193,6 +206,56 @@ def _check_mode(compiled: CompiledAutomaton, trace: Trace, mode: str,
             violation("switch_in", cur, t[prev], ref, limit)
     first = min(found, key=lambda v: v.t) if found else None
     return first, len(entries), len(t)
+
+
+def check_batch(compiled: CompiledAutomaton, result: BatchResult, options: MLFOptions,
+                offset: int = 0) -> list[MLFRun]:
+    """:func:`check_run` on every run of a batch at once (the same records).
+
+    V_q is evaluated on the samples of all runs in one vectorised call per mode
+    (:meth:`hybrid.BatchResult.tables`), instead of building each run's trace.
+
+    Parameters
+    ----------
+    result : BatchResult
+        Simulated with ``record="dense"`` (or ``"steps"``: step ends only).
+    offset : int
+        Index of the batch's first run in the campaign (``MLFRun.run``).
+    """
+    tb = result.tables()
+    n = len(result)
+    run_of_segment = np.repeat(np.arange(n), np.diff(tb.segment_offset))
+    per_run: list[list[tuple[Violation | None, int, int]]] = [[] for _ in range(n)]
+    names = compiled.automaton.mode_names
+    for mode in options.modes:
+        q = names.index(mode)
+        fn = compiled.lyapunov[q]
+        in_mode = tb.segment_mode == q
+        if fn is None or not in_mode.any():
+            continue
+        t_q, X, seg_q = tb.sample(options.per_step, segments=in_mode)
+        point_run = run_of_segment[seg_q]
+        V = np.asarray(fn(t_q, X.T, RowsAt(tb.segment_registers, seg_q),
+                          RowsAt(tb.parameters, point_run)), float)
+        bounds = np.searchsorted(point_run, np.arange(n + 1))  # points are in run order
+        for i in range(n):
+            a, b = bounds[i], bounds[i + 1]
+            if a == b:
+                continue
+            seed = None if result.seeds is None else result.seeds[i]
+            per_run[i].append(_first_violation(t_q[a:b], V[a:b], seg_q[a:b], mode, seed,
+                                               offset + i, options))
+    out = []
+    for i in range(n):
+        firsts = [v for v, _, _ in per_run[i] if v is not None]
+        first = min(firsts, key=lambda v: v.t) if firsts else None
+        out.append(MLFRun(seed=None if result.seeds is None else result.seeds[i],
+                          run=offset + i, status=result.status[i].value,
+                          message=result.messages[i], t_final=float(result.t[i]),
+                          violation=first,
+                          switch_ins=sum(k for _, k, _ in per_run[i]),
+                          points=sum(p for _, _, p in per_run[i])))
+    return out
 
 
 def check_run(compiled: CompiledAutomaton, trace: Trace, options: MLFOptions) -> MLFRun:
@@ -238,6 +301,11 @@ class MLFConsumer:
 
     def analyze(self, compiled: CompiledAutomaton, trace: Trace) -> MLFRun:
         return check_run(compiled, trace, self.options)
+
+    def analyze_batch(self, compiled: CompiledAutomaton, result: BatchResult,
+                      offset: int, count: int) -> list[MLFRun]:
+        """Records of the first ``count`` runs of a chunk (same as ``analyze``)."""
+        return check_batch(compiled, result, self.options, offset)[:count]
 
     def keep(self, records: Sequence[MLFRun]) -> int | None:
         if self.options.sprt is None:

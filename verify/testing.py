@@ -481,19 +481,30 @@ def _initial_of(a: HybridAutomaton) -> tuple[np.ndarray, np.ndarray]:
     return np.array(x, float), np.array(r, float)
 
 
-def _parameter_sets(nominal: HybridAutomaton, params: Mapping[str, float],
+def _parameter_sets(current, params: Mapping[str, float], exprs: Mapping,
                     exclude=()) -> dict[str, float]:
-    """--set values that make the file's parameters equal ``params``: the plain
-    numbers that differ, then the derived parameters that still differ."""
-    exprs = dict(nominal.parameters)
-
+    """--set values that make the replay's parameters (``current(sets)``) equal
+    ``params``: the plain numbers that differ, then the derived ones that still do."""
     def differing(sets):
-        current = (nominal.with_parameters(sets) if sets else nominal).parameter_dict
+        now = current(sets)
         return [n for n, v in params.items()
-                if n not in exclude and n in current and not _close(current[n], v)]
+                if n not in exclude and n in now and not _close(now[n], v)]
     sets = {n: float(params[n]) for n in differing({}) if not exprs[n].free_symbols}
     sets.update({n: float(params[n]) for n in differing(sets)})
     return sets
+
+
+def _used_outside_initial_state(a: HybridAutomaton) -> set[str]:
+    """Names used anywhere but in ``initial.state`` (flows, guards, lets, ...)."""
+    exprs: list = [e for _, e in a.lets] + [e for _, e in a.parameters]
+    exprs += list(a.initial.registers)
+    for m in a.modes:
+        exprs += [*m.flow, m.invariant, m.lyapunov]
+    for tr in a.transitions:
+        exprs += [tr.guard.function, tr.provided, *(e for _, e in tr.reset)]
+    for _, d in (*a.scenario.state, *a.scenario.parameters):
+        exprs += list(d.args)
+    return {str(s) for e in exprs if isinstance(e, sympy.Basic) for s in e.free_symbols}
 
 
 def _cli(kind: str, path: str, seed: int | None, horizon: float, sets: Mapping) -> str:
@@ -565,10 +576,14 @@ def replay_commands(run, automaton=None) -> list[str]:
 def _cli_sets(nominal, trace, params, x0, r0) -> dict | None:
     """--set values for a command-line replay of ``trace``, or None if none exists."""
     seed = trace.seed
+    exprs = dict(nominal.parameters)
     try:
         if seed is not None:
             drawn = {n for n, _ in nominal.scenario.parameters}
-            sets = _parameter_sets(nominal, params, exclude=drawn)
+            fixed = {n: params[n] for n in drawn if n in params}
+            sets = _parameter_sets(
+                lambda s: nominal.with_parameters({**s, **fixed}).parameter_dict,
+                params, exprs, exclude=drawn)
             cb = compile_cached(nominal.with_parameters(sets) if sets else nominal)
             draw = sample_scenario(cb, [seed])
             P = cb.parameter_matrix(1, draw.parameters or None)
@@ -578,22 +593,28 @@ def _cli_sets(nominal, trace, params, x0, r0) -> dict | None:
                           for n, u in zip(cb.automaton.parameter_names, P[:, 0]))
                   and all(_close(float(u), float(v)) for u, v in zip(R[:, 0], r0)))
             return sets if ok else None
-        sets = _parameter_sets(nominal, params)
+        sets = _parameter_sets(
+            lambda s: (nominal.with_parameters(s) if s else nominal).parameter_dict,
+            params, exprs)
         base = nominal.with_parameters(sets) if sets else nominal
         x_file, _ = _initial_of(base)
+        used = _used_outside_initial_state(nominal)
+        free = set()          # parameters that only set the initial state
         for i, name in enumerate(nominal.state):
             if _close(x_file[i], float(x0[i])):
                 continue
             e = nominal.initial.state[i]
             pname = str(e) if isinstance(e, sympy.Symbol) else None
-            if pname not in nominal.parameter_names:
+            if pname not in nominal.parameter_names or pname in used:
                 return None
             sets[pname] = float(x0[i])
+            free.add(pname)
         base = nominal.with_parameters(sets) if sets else nominal
         x_file, r_file = _initial_of(base)
         ok = (all(_close(u, float(v)) for u, v in zip(x_file, x0))
               and all(_close(u, float(v)) for u, v in zip(r_file, r0))
-              and all(_close(base.parameter_dict[n], v) for n, v in params.items()))
+              and all(_close(base.parameter_dict[n], v) for n, v in params.items()
+                      if n not in free))
         return sets if ok else None
     except (ModelError, ValueError, TypeError, ZeroDivisionError):
         return None
