@@ -87,7 +87,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         mc_text = ("## Monte-Carlo study (beyond the paper)\n\n"
                    f"{study.samples} paired runs per automaton, seeds {study.seed}-"
                    f"{study.seed + study.samples - 1}, {study.seconds:.1f} s; see "
-                   "paper_checks/montecarlo.py for the draws and definitions.\n\n"
+                   "paper_checks/montecarlo.py for the draws and definitions. Rates: k/n = "
+                   "fraction [two-sided 95 % Clopper-Pearson interval].\n\n"
                    + montecarlo.rates_table(study) + "\n\n" + montecarlo.tf_table(study) + "\n")
         _write(out / "montecarlo.md", mc_text)
         print("\n" + montecarlo.rates_table(study) + "\n\n" + montecarlo.tf_table(study))

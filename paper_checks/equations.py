@@ -36,11 +36,10 @@ import math
 import numpy as np
 import sympy as sp
 
-from hybrid.expr import NUMPY_FUNCTIONS, sinc, wrap
-from hybrid.model import symbol
+from hybrid.expr import sinc
 
 from .models import load_robot, parameter
-from .outcome import DOES_NOT_HOLD, FAIL, PASS, statement, verdict
+from .outcome import DOES_NOT_HOLD, FAIL, statement, verdict
 
 # ------------------------------------------------------------------ symbols
 E, TH, C, V, OMEGA = sp.symbols("e th c v omega", real=True)
@@ -264,7 +263,7 @@ def norm_bound_that_holds() -> bool:
 
 # ------------------------------------------------------------------ the sims' files
 def _lie(a, mode: str, expr: sp.Expr) -> sp.Expr:
-    state = [symbol(n) for n in a.state]
+    state = [a.symbols[n] for n in a.state]
     flow = [a.expand(f) for f in a.mode(mode).flow]
     expr = a.expand(expr)
     return sum(sp.diff(expr, s) * f for s, f in zip(state, flow))
@@ -281,15 +280,16 @@ def file_gg_residuals(name: str) -> tuple[sp.Expr, sp.Expr]:
     phi and d, up to the 2 pi of ``wrap``.
     """
     a = load_robot(name)
-    x, y, theta = (symbol(n) for n in a.state)
-    xt, yt = symbol("xt"), symbol("yt")
-    k2, k3, vmax = symbol("k2"), symbol("k3"), symbol("vmax")
-    thr_e = a.expand(symbol("thR"))
-    d_e = a.expand(symbol("d"))
+    sym = a.symbols
+    x, y, theta = (sym[n] for n in a.state)
+    xt, yt = sym["xt"], sym["yt"]
+    k2, k3, vmax = sym["k2"], sym["k3"], sym["vmax"]
+    thr_e = a.expand(sym["thR"])
+    d_e = a.expand(sym["d"])
     phi, dist = sp.Symbol("phi", real=True), sp.Symbol("dd", positive=True)
     target = {xt: x + dist * sp.cos(theta + phi), yt: y + dist * sp.sin(theta + phi)}
-    r6 = (_lie(a, "GG", symbol("thR")) + k2 * sp.tanh(k3 * thr_e)).xreplace({thr_e: phi})
-    r7 = (_lie(a, "GG", symbol("d")) + vmax * d_e * sp.cos(thr_e)**2 / (1 + d_e)
+    r6 = (_lie(a, "GG", sym["thR"]) + k2 * sp.tanh(k3 * thr_e)).xreplace({thr_e: phi})
+    r7 = (_lie(a, "GG", sym["d"]) + vmax * d_e * sp.cos(thr_e)**2 / (1 + d_e)
           ).xreplace({thr_e: phi})
     return sp.simplify(r6.subs(target)), sp.simplify(r7.subs(target))
 
@@ -303,15 +303,16 @@ def file_tt_vdot(name: str) -> sp.Expr:
     theta = phi + psi + pi/2 (th = phi), c = 1/Rc.
     """
     a = load_robot(name)
-    x, y, theta = (symbol(n) for n in a.state)
+    sym = a.symbols
+    x, y, theta = (sym[n] for n in a.state)
     vdot = _lie(a, "TT", a.mode("TT").lyapunov)
-    th_e = a.expand(symbol("th"))
+    th_e = a.expand(sym["th"])
     phi = sp.Symbol("phi", real=True)
     vdot = vdot.xreplace({th_e: phi})
     if "Rc" in a.parameter_dict:
         rho, psi = sp.Symbol("rho", positive=True), sp.Symbol("psi", real=True)
         vdot = vdot.subs({x: rho * sp.cos(psi), y: rho * sp.sin(psi)})
-        vdot = vdot.subs(theta, phi + psi + sp.pi / 2).subs(symbol("c"), 1 / symbol("Rc"))
+        vdot = vdot.subs(theta, phi + psi + sp.pi / 2).subs(sym["c"], 1 / sym["Rc"])
     else:
         vdot = vdot.subs(theta, phi)
     vdot = vdot.replace(sinc, lambda u: sp.sin(u) / u)
@@ -363,7 +364,8 @@ def check_eq2(ctx=None):
     files = []
     for name in ("three_mode", "circular"):
         fv = file_tt_vdot(name)
-        want = -symbol("k2") * sp.Abs(symbol("K")) * sp.Symbol("phi", real=True)**2
+        sym = load_robot(name).symbols
+        want = -sym["k2"] * sp.Abs(sym["K"]) * sp.Symbol("phi", real=True)**2
         good = _is_zero(fv - want)
         ok &= good
         files.append(f"{name}.yaml TT: {_s(fv)} (phi = th){'' if good else ' MISMATCH'}")
@@ -400,6 +402,13 @@ def check_tt_asymptotic(ctx=None):
                   f"LaSalle {res.lasalle}")
         ok &= res.verdict == "proved" and res.property == "negative_semidefinite" and \
             (res.lasalle or "").startswith("shown")
+        # the circle, with the file's own checks.lyapunov options (information only)
+        from verify.lyapunov import lyapunov_options
+        circ = load_robot("circular")
+        rc = check_lyapunov(circ, dataclasses.replace(lyapunov_options(circ), modes=("TT",)))[0]
+        found += (f"; on circular.yaml TT (the file's checks.lyapunov options): {rc.verdict}, "
+                  f"{rc.property.replace('_', ' ')}, V-dot = {rc.vdot}, LaSalle "
+                  f"{(rc.lasalle or 'none').split(':')[0]}")
     except ImportError:  # pragma: no cover - the analyzer is part of the project
         found += "; verify.lyapunov not available"
     return found, verdict(ok)

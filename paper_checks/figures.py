@@ -21,13 +21,11 @@ from __future__ import annotations
 __all__ = ["MODE_COLORS", "MODE_LABELS", "fig6", "fig7", "fig8", "fig9", "fig_circular",
            "fig_mc_rates", "fig_mc_tf", "make_figures"]
 
-import math
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, ConnectionPatch, Rectangle
 
 from sims.robot import geometry

@@ -39,7 +39,7 @@ from verify import mlf, zeno
 from verify.stats import clopper_pearson_interval
 
 from .models import compile_robot
-from .outcome import FAIL, PASS, statement, verdict
+from .outcome import statement, verdict
 from .simulations import (GGEntry, Run, certified_total, converge_entries, gg_entries_of,
                           paper_total, path, switch_ins, tt_oa_switches)
 
@@ -70,6 +70,7 @@ class RunRecord:
     mlf_strict: bool
     strict_decrease: bool
     clearance: float
+    strict_reference: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -144,10 +145,11 @@ def record_run(run: Run) -> RunRecord:
     strict = mlf.check_run(run.compiled, tr, mlf.MLFOptions(relax=0.0, **opts))
     values = [v for _, _, _, v in switch_ins(run, "TT")]
     decreasing = all(b < a - 1e-6 * (1 + abs(a)) for a, b in zip(values, values[1:]))
+    ref = strict.violation.reference if strict.violation is not None else math.nan
     return RunRecord(run.name, int(tr.seed), tr.status.value, tr.n_jumps, counts,
                      any(n >= CHATTER_SWITCHES for n in counts.values()), z.kind,
                      relaxed.violation is not None, strict.violation is not None,
-                     decreasing, _clearance(run))
+                     decreasing, _clearance(run), ref)
 
 
 def _rate(flags) -> Rate:
@@ -309,12 +311,17 @@ def check_mc_relaxation(ctx):
     """The relaxation is needed: Branicky's unrelaxed condition fails in some runs."""
     st = ctx.montecarlo
     strict, relaxed = st.rates[("three_mode", "mlf_strict")], st.rates[("three_mode", "mlf")]
-    ok = strict.k > 0 and relaxed.k == 0
+    refs = [r.strict_reference for r in st.records["three_mode"] if r.mlf_strict]
+    delta = float(compile_robot("three_mode").automaton.parameter_dict["delta"])
+    below = sum(1 for v in refs if v < delta)
+    ok = strict.k > 0 and relaxed.k == 0 and below == len(refs)
     found = (f"three-mode runs violating Branicky's unrelaxed switch-in condition "
              f"V_TT(t_k) <= V_TT(t_{{k-1}}): {strict}; with the relaxation "
-             f"V_TT(t_k) <= max(V_TT(t_{{k-1}}), delta): {relaxed}. The violations are runs "
-             "whose previous switch-in value was already below delta (e.g. a start near the "
-             "line): the relaxed gate lets TT back in above it")
+             f"V_TT(t_k) <= max(V_TT(t_{{k-1}}), delta): {relaxed}. In {below} of the "
+             f"{len(refs)} violating runs the previous switch-in value V_TT(t_{{k-1}}) was "
+             f"already below delta = {delta:g} (largest {max(refs, default=math.nan):.2e}; "
+             "e.g. a start near the line): there the relaxed gate lets TT back in above it, "
+             "as the paper intends")
     return found, verdict(ok)
 
 

@@ -13,9 +13,10 @@ is part of the go-to-goal step and is also 0).
 from __future__ import annotations
 
 __all__ = [
-    "INDICATOR", "THETA_DELTA", "Run", "GGEntry", "Convergence", "simulate_nominal",
-    "path", "lyapunov_segments", "switch_ins", "obstacle_passages", "oa_rotations",
-    "frenet_residual_circle", "gg_entries", "converge_entries", "paper_total",
+    "INDICATOR", "THETA_DELTA", "PER_STEP", "MUCH_SMALLER", "CERT_RTOL", "Run", "GGEntry",
+    "Convergence", "simulate_nominal", "path", "lyapunov_segments", "switch_ins",
+    "obstacle_passages", "tt_oa_switches", "oa_rotations", "frenet_residual_circle",
+    "gg_entries", "gg_entries_of", "converge_entries", "paper_total",
     "certified_total", "Context",
     "check_fig6_chatter", "check_fig7_decrease", "check_fig7_mlf", "check_fig8_no_chatter",
     "check_fig8_directions", "check_fig9a_decrease", "check_fig9b_switch_values",
@@ -546,14 +547,25 @@ def check_fig9b_switch_values(ctx):
     equal = abs(v2 - v1) <= tol
     mc = ctx.montecarlo
     strict = mc.strict_decrease_fraction
+    parts = []
+    run = ctx.three_mode
+    for t, x, r, v in switch_ins(run, "TT")[1:3]:
+        # the reset stores V_TT(t_k) in VTT_last: the reference is the value before it
+        jp = next(j for j in run.trace.jumps if j.t == t and j.target == "TT")
+        ref = max(run.register(jp.registers_before, "VTT_last"), run.param("delta"))
+        ox, oy, ri = (run.register(r, k) for k in ("ox", "oy", "Ri"))
+        dist = math.hypot(x[0] - ox, x[1] - oy)
+        parts.append(f"at t = {t:.3f} s V_TT - max(V_TT(t_k-1), delta) = {v - ref:+.1e}, "
+                     f"R_i + clear - D = {ri + run.param('clear') - dist:+.1e}")
     found = (f"three_mode.yaml: V_TT(t0 = 0) = {v0:.4f}, V_TT(t1 = {t1:.3f} s) = {v1:.6f}, "
              f"V_TT(t2 = {t2:.3f} s) = {v2:.6f} (V(t2) - V(t1) = {v2 - v1:.1e}). "
              f"V_TT(t1) < V_TT(t0) holds; V_TT(t2) < V_TT(t1) holds only as an equality: the "
-             f"MLF gate V_TT <= max(V_TT(t1), delta) opens on its crossing, so the second "
-             f"condition of MLF gives <=, never a margin. Strict decrease appears only where "
-             f"the clearance part of the gate opens last (t1 here). Over the Monte-Carlo "
-             f"runs: {strict[0]} of {strict[1]} three-mode runs have every switch-in value "
-             f"strictly below the previous (by > 1e-6)")
+             f"MLF gate max(V_TT - max(V_TT(t_k-1), delta), R_i + clear - D) <= 0 fires on the "
+             f"crossing of whichever part opens last ({'; '.join(parts)}): at t1 the "
+             f"clearance part, leaving a margin, at t2 the V_TT part, leaving none -- the "
+             f"second condition of MLF gives <=, not <. Over the Monte-Carlo runs: "
+             f"{strict[0]} of {strict[1]} three-mode runs have every switch-in value strictly "
+             f"below the previous (by > 1e-6)")
     if first and equal:
         return found, DOES_NOT_HOLD
     return found, (PASS if first and v2 < v1 - tol else FAIL)
@@ -645,7 +657,7 @@ def check_tf_bound(ctx):
             ok &= math.isfinite(e.t_f) and e.t_f <= cert and cv.total <= cert * (1 + CERT_RTOL)
             parts.append(f"{name} GG entry at t = {e.t:.2f} s (d0 = {e.d0:.3f} m, thR0 = "
                          f"{e.thr0:+.4f} rad): T_f in the run {e.t_f:.3f} s, full convergence "
-                         f"{cv.total:.4f} s <= Delta t1 + Delta t2 = {cert:.4f} s")
+                         f"{cv.total:.6f} s <= Delta t1 + Delta t2 = {cert:.6f} s")
     s = ctx.montecarlo.tf_summary
     ok &= s["conv_within_certified"] == s["entries"] == s["finite"]
     found = ("Delta t1 + Delta t2 made rigorous: Delta t1 from the exact solution of eq. (6) "
@@ -720,7 +732,6 @@ def check_tf_much_smaller(ctx):
 def check_circular(ctx):
     """The circular reference: curvature term, singular set kept away, same behaviour."""
     run = ctx.circular
-    a = run.automaton
     rc = run.param("Rc")
     z = _zeno(run)
     r = _mlf(run, ("TT",), run.param("delta"))
