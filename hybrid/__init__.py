@@ -10,12 +10,12 @@ Knows nothing of verification (that is :mod:`verify`).  Typical use::
 from .errors import ExpressionError, HybridError, ModelError, SourceSpan
 from .model import HybridAutomaton, SimulationSettings
 from .loader import load, loads
-from .compile import CompiledAutomaton, compile_automaton
+from .compile import CompiledAutomaton, compile_automaton, compile_expression
 from .simulate import simulate
 from .scenario import sample_scenario, simulate_scenario
 from .trace import BatchResult, Jump, Segment, Status, Trace
 
 __all__ = ["ExpressionError", "HybridError", "ModelError", "SourceSpan",
            "HybridAutomaton", "SimulationSettings", "load", "loads",
-           "CompiledAutomaton", "compile_automaton", "simulate", "sample_scenario",
+           "CompiledAutomaton", "compile_automaton", "compile_expression", "simulate", "sample_scenario",
            "simulate_scenario", "BatchResult", "Jump", "Segment", "Status", "Trace"]

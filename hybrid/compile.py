@@ -15,7 +15,7 @@ already-validated sympy trees, never text from a file.
 """
 from __future__ import annotations
 
-__all__ = ["CompiledAutomaton", "compile_automaton", "NUMPY_NAMESPACE"]
+__all__ = ["CompiledAutomaton", "compile_automaton", "compile_expression", "NUMPY_NAMESPACE"]
 
 import functools
 import math
@@ -205,6 +205,28 @@ class CompiledAutomaton:
         n = P.shape[1]
         return self.initial_registers_fn(np.zeros(n), X, np.zeros((self.n_registers, n)),
                                          P)
+
+
+def compile_expression(automaton: HybridAutomaton, text: str) -> BatchFunction:
+    """A batch function ``(t, X, R, P) -> (n,)`` of an expression of the automaton.
+
+    ``text`` is in the file's expression language (a let's name, ``hypot(x - ox1, y -
+    oy1)``, a condition such as ``d <= dmin`` gives a boolean function), so any
+    quantity can be evaluated along a trace with :meth:`hybrid.trace.Segment.evaluate`.
+
+    Raises ExpressionError for text outside the language or with unknown names.
+    """
+    names = automaton.symbols
+    lets = automaton.expanded_lets()
+    try:
+        e, kind = _expr.parse_expression(text, names), "value"
+    except Exception as first:  # a condition is not an expression: try that grammar
+        try:
+            e, kind = _expr.parse_condition(text, names), "bool"
+        except Exception:
+            raise first from None
+    layout = _Layout(automaton.state, automaton.registers, automaton.parameter_names)
+    return _compile("expression", [e.xreplace(lets)], layout, kind)
 
 
 def compile_automaton(automaton: HybridAutomaton) -> CompiledAutomaton:

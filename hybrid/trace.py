@@ -110,7 +110,7 @@ class Segment:
         n = len(t)
         R = np.repeat(self.registers.reshape(-1, 1), n, axis=1)
         P = np.repeat(np.asarray(parameters, float).reshape(-1, 1), n, axis=1)
-        return t, np.asarray(fn(t, x.T, R, P), float)
+        return t, np.asarray(fn(t, x.T, R, P))
 
 
 @dataclass(frozen=True)

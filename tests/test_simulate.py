@@ -385,3 +385,17 @@ def test_bad_arguments_name_the_argument():
         simulate(a, record="full")
     with pytest.raises(ValueError, match="horizon="):
         simulate(a, horizon=float("nan"))
+
+
+def test_any_expression_can_be_evaluated_along_a_trace():
+    from hybrid import ExpressionError, compile_expression
+    a = loads(BALL)
+    tr = simulate(a).trace(0)
+    energy = compile_expression(a, "v**2/2 + g*h")
+    t, E = tr.segments[0].evaluate(energy, tr.parameters)
+    np.testing.assert_allclose(E, 9.81 * 10.0, rtol=1e-8)   # conserved while falling
+    below = compile_expression(a, "h <= 5")
+    t, flag = tr.segments[0].evaluate(below, tr.parameters)
+    assert flag.dtype == bool and not flag[0] and flag[-1]
+    with pytest.raises(ExpressionError, match="did you mean"):
+        compile_expression(a, "hh + 1")
