@@ -502,6 +502,7 @@ class _TraceBuilder:
         self.t0, self.X0, self.R0, self.mode0 = run.t_start, run.X_start, run.R_start, \
             run.mode_start
         self.P = run.P
+        self.horizon = run.horizon
         self.steps = run.steps
         self.jump_rec = run.jump_rec
         self._index = None
@@ -600,4 +601,4 @@ class _TraceBuilder:
                      t_final=float(self.t[i]), mode_final=modes[self.mode[i]],
                      x_final=self.X[:, i].copy(), registers_final=self.R[:, i].copy(),
                      parameters=self.P[:, i].copy(), parameter_names=a.parameter_names,
-                     message=self.messages[i], index=i, seed=seed)
+                     message=self.messages[i], index=i, seed=seed, horizon=self.horizon)

@@ -131,6 +131,7 @@ class Trace:
     message: str = ""
     index: int = 0
     seed: int | None = None
+    horizon: float | None = None
 
     @property
     def n_jumps(self) -> int:
@@ -170,7 +171,8 @@ class Trace:
                           "registers": self._named(self.registers_final,
                                                    self.register_names)},
                 "parameters": self._named(self.parameters, self.parameter_names),
-                **({"seed": self.seed} if self.seed is not None else {})}
+                **({"seed": self.seed} if self.seed is not None else {}),
+                **({"horizon": self.horizon} if self.horizon is not None else {})}
 
 
 @dataclass(frozen=True)

@@ -173,4 +173,5 @@ def test_multi_mode_mlf_items_report_their_own_mode(pytester):
     result.assert_outcomes(passed=1, failed=1)
     result.stdout.fnmatch_lines(["*two.yaml::mlf[[]a[]] PASSED*",
                                  "*two.yaml::mlf[[]b[]] FAILED*",
-                                 "mlf b: fail -- seed None: V_b rose while b was active*"])
+                                 "mlf b: fail -- the nominal run: V_b rose while b was active*",
+                                 "*verify simulate *two.yaml --horizon 2"])

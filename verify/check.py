@@ -343,13 +343,19 @@ ConvergenceDefaults = _conv.ConvergenceOptions(mode="", target="").go_to_goal
 
 
 # ------------------------------------------------------------------ running
+def _exact(value: float) -> str:
+    """Short text of a number that reads back as exactly the same float."""
+    short = f"{float(value):g}"
+    return short if float(short) == float(value) else repr(float(value))
+
+
 def replay_commands(path: str, overrides: Mapping[str, float], seed: int | None,
                     horizon: float) -> dict[str, str]:
     """The commands that replay one run: its trace and its plot."""
-    sets = "".join(f" --set {shlex.quote(f'{k}={v:g}')}" for k, v in overrides.items())
+    sets = "".join(f" --set {shlex.quote(f'{k}={_exact(v)}')}" for k, v in overrides.items())
     where = shlex.quote(path)
     seed_text = f" --seed {seed}" if seed is not None else ""
-    tail = f"{seed_text} --horizon {horizon:g}{sets}"
+    tail = f"{seed_text} --horizon {_exact(horizon)}{sets}"
     return {"simulate": f"verify simulate {where}{tail}",
             "plot": f"verify plot {where}{tail}"}
 
@@ -357,7 +363,7 @@ def replay_commands(path: str, overrides: Mapping[str, float], seed: int | None,
 def _lyapunov_analyzer():
     """(lyapunov_options, check_lyapunov) or None when verify.lyapunov is missing."""
     try:
-        from . import lyapunov as _lyap  # noqa: PLC0415 - written by another engineer
+        from . import lyapunov as _lyap  # noqa: PLC0415 - heavy (cvxpy): import on use
         return _lyap.lyapunov_options, _lyap.check_lyapunov
     except ImportError:
         return None

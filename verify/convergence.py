@@ -217,18 +217,22 @@ class ConvergenceConsumer:
 
     def analyze(self, compiled: CompiledAutomaton, trace: Trace) -> EntryRecord:
         a = compiled.automaton
-        cache = _CONSUMER_CACHE.get(id(compiled))
-        if cache is None or cache[0] != self.options.target:
+        cache = _CONSUMER_CACHE.get("last")
+        # The compiled automaton itself is kept and compared by identity, so a cached
+        # target function never serves another automaton.
+        if cache is None or cache[0] is not compiled or cache[1] != self.options.target:
             guard = _target_guard(a, self.options.target)
-            cache = (self.options.target, _lambdify(a, guard.function), guard.strict)
-            _CONSUMER_CACHE[id(compiled)] = cache
-        return collect_entries(compiled, trace, self.options, cache[1], cache[2])
+            cache = (compiled, self.options.target, _lambdify(a, guard.function),
+                     guard.strict)
+            _CONSUMER_CACHE["last"] = cache
+        return collect_entries(compiled, trace, self.options, cache[2], cache[3])
 
     def keep(self, records) -> int | None:
         return None
 
 
-_CONSUMER_CACHE: dict[int, tuple] = {}
+#: The last compiled target function (one entry: campaigns use one automaton).
+_CONSUMER_CACHE: dict[str, tuple] = {}
 
 
 # ------------------------------------------------------------------ observed times

@@ -238,7 +238,7 @@ class AutomatonCheckItem(pytest.Item):
             raise CheckRefuted(text)
         if mode == "xfail":
             pytest.xfail(first)
-        try:       # reported at the file's `checks` line, not at this line
+        try:       # reported at the check's line in the file, not at this line
             exc = pytest.skip.Exception(first, _use_item_location=True)
         except TypeError:  # pragma: no cover - pytest without the keyword
             exc = pytest.skip.Exception(first)
@@ -330,7 +330,8 @@ def _mlf_mode(item: AutomatonCheckItem, result, source: str):
     found, exhaustive, opts = cache.get(item.subject, (None, False, None))
     if found is not None:
         rep = replay_commands(source, {}, found.seed, opts.horizon)
-        text = (f"mlf {item.subject}: fail -- seed {found.seed}: {found.describe()}\n"
+        who = f"seed {found.seed}" if found.seed is not None else "the nominal run"
+        text = (f"mlf {item.subject}: fail -- {who}: {found.describe()}\n"
                 + _wrap(f"(the check over modes {', '.join(result.modes)}) "
                         + (result.explanation or ""))
                 + f"\n  replay: {rep['simulate']}\n          {rep['plot']}"
@@ -430,7 +431,13 @@ def automaton(request):
     beside the test file, then in the rootdir, then in the invocation directory.
     Loaded once per file content and overrides (verify.testing's cache)."""
     from hybrid import HybridError
-    from verify.testing import load_automaton
+    try:
+        from verify.testing import load_automaton
+    except ImportError:        # hypothesis missing: load without the cache
+        from hybrid import load
+
+        def load_automaton(p, overrides):
+            return load(p, overrides=overrides)
     path, overrides = _marker_path(request)
     try:
         return load_automaton(_resolve(request, path), overrides)
@@ -443,5 +450,8 @@ def automaton(request):
 def compiled_automaton(automaton):
     """The :class:`hybrid.CompiledAutomaton` of the ``automaton`` fixture (compiled
     once per automaton)."""
-    from verify.testing import compile_cached
+    try:
+        from verify.testing import compile_cached
+    except ImportError:        # hypothesis missing: compile without the cache
+        from hybrid import compile_automaton as compile_cached
     return compile_cached(automaton)

@@ -46,7 +46,7 @@ from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 import sympy
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, Phase, settings
 from hypothesis import strategies as st
 
 from hybrid import (CompiledAutomaton, HybridAutomaton, ModelError, Trace,
@@ -160,6 +160,9 @@ class ScenarioValues:
         seed = f", seed={self.seed}" if self.seed is not None else ""
         return f"ScenarioValues(state={self.state!r}, parameters={self.parameters!r}{seed})"
 
+    def _repr_pretty_(self, p, cycle) -> None:   # hypothesis' falsifying examples
+        p.text(repr(self))
+
 
 @dataclass(frozen=True)
 class Run:
@@ -193,6 +196,9 @@ class Run:
                 f"status={self.trace.status.value}, t_final={self.trace.t_final:.6g}, "
                 f"jumps={self.trace.n_jumps})")
 
+    def _repr_pretty_(self, p, cycle) -> None:   # hypothesis' falsifying examples
+        p.text(repr(self))
+
 
 # ====================================================================== caches
 class _Context:
@@ -209,6 +215,7 @@ class _Context:
     def compiled(self) -> CompiledAutomaton:
         if self._compiled is None:
             self._compiled = compile_automaton(self.automaton)
+            _remember(self._compiled, self)     # the same context from the compiled
         return self._compiled
 
 
@@ -219,6 +226,12 @@ def _file_context(real: str, digest: str, overrides: tuple, shown: str) -> _Cont
 
 
 _OBJECTS: "collections.OrderedDict[int, tuple[Any, _Context]]" = collections.OrderedDict()
+
+
+def _remember(obj, ctx: _Context) -> None:
+    _OBJECTS[id(obj)] = (obj, ctx)
+    while len(_OBJECTS) > CACHE_SIZE:
+        _OBJECTS.popitem(last=False)
 
 
 def _digest(path: str) -> str:
@@ -255,9 +268,7 @@ def _context(x, overrides: Mapping[str, float] | None = None) -> _Context:
             ctx = _Context(x.automaton, _source_path(x.automaton), x)
         else:
             ctx = _Context(x, _source_path(x))
-        _OBJECTS[id(x)] = (x, ctx)
-        while len(_OBJECTS) > CACHE_SIZE:
-            _OBJECTS.popitem(last=False)
+        _remember(x, ctx)
         return ctx
     raise TypeError(f"expected a path, a HybridAutomaton or a CompiledAutomaton, got "
                     f"{type(x).__name__}")
@@ -278,13 +289,17 @@ def compile_cached(automaton, overrides: Mapping[str, float] | None = None
 
 def simulation_settings(max_examples: int = 20, **kwargs) -> settings:
     """Hypothesis settings for tests that simulate: no deadline, no too-slow health
-    check (a simulation per example is slow by hypothesis' standards), few examples.
+    check (a simulation per example is slow by hypothesis' standards), few examples,
+    and no ``explain`` phase (it re-runs a failing example ~100 times to report which
+    lines only failing examples run: tens of seconds of simulation, little news).
 
-    Use as a decorator: ``@simulation_settings(max_examples=10)``.
+    Use as a decorator: ``@simulation_settings(max_examples=10)``; other keywords
+    are passed to :class:`hypothesis.settings`.
     """
     kwargs.setdefault("deadline", None)
     kwargs.setdefault("suppress_health_check", [HealthCheck.too_slow,
                                                 HealthCheck.data_too_large])
+    kwargs.setdefault("phases", tuple(p for p in Phase if p is not Phase.explain))
     return settings(max_examples=max_examples, **kwargs)
 
 
@@ -351,13 +366,18 @@ def states(automaton, mode: str, domain: Mapping[str, Sequence[float]] | None = 
     def build():
         ctx = _context(automaton)
         box = state_domain(ctx.automaton, mode, domain)
-        strategy = st.fixed_dictionaries({n: _floats(lo, hi) for n, (lo, hi) in
-                                          box.items()})
+        strategy = _ordered({n: _floats(lo, hi) for n, (lo, hi) in box.items()})
         q = ctx.automaton.mode_index(mode)
         if invariant and ctx.automaton.modes[q].invariant is not None:
             return strategy.filter(lambda s: _holds_invariant(ctx, q, s))
         return strategy
     return st.deferred(build)
+
+
+@st.composite
+def _ordered(draw, strategies: Mapping[str, st.SearchStrategy]) -> dict:
+    """A dict of draws in the given key order (shown as a plain dict by hypothesis)."""
+    return {name: draw(strategy) for name, strategy in strategies.items()}
 
 
 def _holds_invariant(ctx: _Context, q: int, point: Mapping[str, float]) -> bool:
@@ -404,11 +424,14 @@ def scenarios(automaton) -> st.SearchStrategy[ScenarioValues]:
 
         def args(d):
             return [float(sympy.N(x.xreplace(nominal))) for x in d.args]
-        pars = st.fixed_dictionaries({n: _distribution(d.kind, args(d))
-                                      for n, d in a.scenario.parameters})
-        xs = st.fixed_dictionaries({n: _distribution(d.kind, args(d))
-                                    for n, d in a.scenario.state})
-        return st.tuples(pars, xs).map(lambda px: _scenario_values(ctx, *px))
+        pars = _ordered({n: _distribution(d.kind, args(d))
+                         for n, d in a.scenario.parameters})
+        xs = _ordered({n: _distribution(d.kind, args(d)) for n, d in a.scenario.state})
+
+        @st.composite
+        def drawn(draw):
+            return _scenario_values(ctx, draw(pars), draw(xs))
+        return drawn()
     return st.deferred(build)
 
 
@@ -430,7 +453,10 @@ def seeded_scenarios(automaton, seeds: st.SearchStrategy[int] | None = None
                 state=NamedValues(zip(a.state, draw.state[0])),
                 parameters=NamedValues((k, v[0]) for k, v in draw.parameters.items()),
                 seed=int(seed))
-        return seeds.map(of)
+        @st.composite
+        def drawn(draw):
+            return of(draw(seeds))
+        return drawn()
     return st.deferred(build)
 
 
@@ -458,7 +484,11 @@ def runs(automaton, horizon: float | None = None, *,
     def build():
         ctx = _context(automaton)
         draws = scenario if scenario is not None else scenarios(ctx.compiled)
-        return draws.map(lambda s: simulate_run(ctx.compiled, s, horizon, record))
+
+        @st.composite
+        def simulated(draw):
+            return simulate_run(ctx.compiled, draw(draws), horizon, record)
+        return simulated()
     return st.deferred(build)
 
 
@@ -566,11 +596,15 @@ def replay_commands(run, automaton=None) -> list[str]:
     where = f"hybrid.load({path!r})" if path else "<the automaton>"
     differing = {k: v for k, v in params.items()
                  if not _close(v, a.parameter_dict.get(k, math.nan))}
-    call = (f"hybrid.simulate({where}, initial_state=[{[float(v) for v in x0]!r}], "
-            f"parameters={ {k: v for k, v in differing.items()}!r}, "
-            f"initial_registers=[{[float(v) for v in r0]!r}], initial_mode={mode0!r}, "
-            f"horizon={horizon!r}).trace(0)")
-    return [call]
+    args = [f"initial_state=[{[float(v) for v in x0]!r}]"]
+    if differing:
+        args.append(f"parameters={differing!r}")
+    if a.registers:
+        args.append(f"initial_registers=[{[float(v) for v in r0]!r}]")
+    if mode0 != a.initial.mode:
+        args.append(f"initial_mode={mode0!r}")
+    args.append(f"horizon={horizon!r}")
+    return [f"hybrid.simulate({where}, {', '.join(args)}).trace(0)"]
 
 
 def _cli_sets(nominal, trace, params, x0, r0) -> dict | None:
@@ -634,8 +668,18 @@ def _where(ctx: _Context) -> str:
     return ctx.path or ctx.automaton.source or ctx.automaton.name
 
 
-def _seed_text(trace: Trace) -> str:
-    return f"seed {trace.seed}" if trace.seed is not None else "no seed (drawn values)"
+def _seed_text(run, ctx: _Context) -> str:
+    """Which run: its seed, the nominal run, or drawn values."""
+    trace = run.trace if isinstance(run, Run) else run
+    if trace.seed is not None:
+        return f"seed {trace.seed}"
+    if not isinstance(run, Run):
+        return "no seed"
+    nominal = _scenario_values(ctx, {}, {})
+    if isinstance(run, Run) and not run.scenario.parameters \
+            and run.scenario.state == nominal.state:
+        return "the nominal run"
+    return "drawn values, no seed"
 
 
 def _fmt_point(point: Mapping[str, float]) -> str:
@@ -655,13 +699,16 @@ def _point_arrays(ctx: _Context, point: Mapping[str, float],
     X = np.array([[float(point[n])] for n in a.state], float).reshape(len(a.state), 1)
     fixed: dict[str, float] = {}
     if mode is not None and a.registers:
-        try:
-            from . import lyapunov as _lyap
-            box = _lyap.lyapunov_options(a).domain_for(mode)
-            fixed = {n: float(b[0]) for n, b in box.items()
-                     if n in a.registers and b[0] == b[1]}
-        except ModelError:
-            fixed = {}
+        key = ("fixed registers", mode)
+        if key not in ctx.cache:
+            try:
+                from . import lyapunov as _lyap
+                box = _lyap.lyapunov_options(a).domain_for(mode)
+                ctx.cache[key] = {n: float(b[0]) for n, b in box.items()
+                                  if n in a.registers and b[0] == b[1]}
+            except ModelError:
+                ctx.cache[key] = {}
+        fixed = ctx.cache[key]
     R = np.array([[float(point.get(n, (registers or {}).get(n, fixed.get(n, d))))]
                   for n, d in zip(a.registers, a.register_defaults)],
                  float).reshape(len(a.registers), 1)
@@ -823,7 +870,7 @@ def assert_mlf(run, automaton=None, modes: Sequence[str] | None = None,
     v = result.violation
     if v is None:
         return result
-    lines = [f"MLF condition violated in {_where(ctx)} ({_seed_text(trace)}): "
+    lines = [f"MLF condition violated in {_where(ctx)} ({_seed_text(run, ctx)}): "
              f"{v.describe()}",
              f"  mode {v.mode}, {v.kind} at t = {v.t:.17g} s: V = {v.value:.17g}, "
              f"reference {v.reference:.17g} (t = {v.t_reference:.17g} s), allowed up "
@@ -855,7 +902,7 @@ def assert_no_zeno(run, automaton=None, *, window: float | None = None,
                                                  else {"undecided"})
     if zr.kind not in bad:
         return zr
-    lines = [f"{zr.kind.replace('_', ' ')} in {_where(ctx)} ({_seed_text(trace)}): "
+    lines = [f"{zr.kind.replace('_', ' ')} in {_where(ctx)} ({_seed_text(run, ctx)}): "
              f"{trace.n_jumps} jumps, status {trace.status.value} at "
              f"t = {trace.t_final:.6g} s"]
     if zr.kind == "zeno" and zr.accumulation is not None:
@@ -934,7 +981,7 @@ def assert_converges(run, mode: str, target: str, bound: float, automaton=None, 
         return times
     k, e, why = failure
     point = dict(zip(a.state, map(float, e.x)))
-    lines = [f"convergence bound exceeded in {_where(ctx)} ({_seed_text(trace)}): "
+    lines = [f"convergence bound exceeded in {_where(ctx)} ({_seed_text(run, ctx)}): "
              f"entry {k + 1} into {mode} at t = {e.t:.10g} s: {why}; bound "
              f"{bound:g} s for {target!r}",
              f"  state at the entry: {_fmt_point(point)}",
