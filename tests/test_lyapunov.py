@@ -78,6 +78,19 @@ def test_stable_linear_mode_with_correct_quadratic_v_is_proved_definite():
     assert r.domain == {"x1": [-1.0, 1.0], "x2": [-1.0, 1.0]}
 
 
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_proved_linear_mode_decreases_at_every_drawn_state(data):
+    # The proof's claim checked point by point with the user-facing helpers: any
+    # state hypothesis draws in the domain box (away from the equilibrium) has V-dot < 0.
+    from verify.testing import assert_lyapunov_decrease, states
+    x1, x2 = sym("x1", "x2")
+    a = automaton(["x1", "x2"], {"q": ([-x1 + 2 * x2, -x1 - 3 * x2], x1**2 + x2**2)})
+    state = data.draw(states(a, "q"))
+    if max(abs(state["x1"]), abs(state["x2"])) > 1e-3:
+        assert_lyapunov_decrease(a, "q", state, strict=True)
+
+
 def test_linear_mode_with_parameters_and_equilibrium_off_origin():
     a = automaton(["x", "y"], {"q": (["-a*(x - 1)", "-(y + 2) + (x - 1)/2"],
                                      "(x - 1)**2 + (y + 2)**2")},
