@@ -65,15 +65,19 @@ def first_crossing(g: np.ndarray, rate: np.ndarray, strict: np.ndarray,
     """
     n = g.shape[1]
     theta = np.full(n, np.inf)
-    open_ = np.ones(n, dtype=bool)
     positive = g > 0
     hold = fired(g, strict)
+    falling, rising = rate[:-1] < 0, rate[1:] > 0
+    cross_all = positive[:-1] & hold[1:]
+    dip_all = positive[:-1] & positive[1:] & falling & rising
+    peak_all = ~positive[:-1] & hold[1:] & (rate[:-1] > 0) & (rate[1:] < 0)
+    if not (cross_all.any() or dip_all.any() or peak_all.any()):
+        return theta          # the common case: nothing happens in this step
+    open_ = np.ones(n, dtype=bool)
     for k in range(g.shape[0] - 1):
-        if not open_.any():
-            break
-        cross = open_ & positive[k] & hold[k + 1]
-        dip = open_ & positive[k] & positive[k + 1] & (rate[k] < 0) & (rate[k + 1] > 0)
-        peak = open_ & ~positive[k] & hold[k + 1] & (rate[k] > 0) & (rate[k + 1] < 0)
+        cross, dip, peak = cross_all[k] & open_, dip_all[k] & open_, peak_all[k] & open_
+        if not (cross.any() or dip.any() or peak.any()):
+            continue
         lo = np.full(n, SAMPLES[k])
         hi = np.full(n, SAMPLES[k + 1])
         g_lo, g_hi = g[k].copy(), g[k + 1].copy()

@@ -520,7 +520,12 @@ class _TraceBuilder:
         st["Q"] = (np.concatenate([r[6] for r in s]) if s and s[0][6] is not None
                    else None)
         order = np.argsort(st["run"], kind="stable")
-        st = {k: (v[order] if v is not None else None) for k, v in st.items()}
+        # Small per-step arrays are sorted; the big ones (states, dense coefficients)
+        # stay in record order and are read through ``rows``, gathered once by need.
+        big = {k: st.pop(k) for k in ("y0", "y1", "Q")}
+        st = {k: v[order] for k, v in st.items()}
+        st.update(big)
+        st["rows"] = order
         bounds = np.searchsorted(st["run"], np.arange(len(self.t) + 1))
         jr = self.jump_rec
         jp = {"run": cat(jr, 0).astype(int), "t": cat(jr, 1), "j": cat(jr, 2).astype(int),
@@ -554,8 +559,8 @@ class _TraceBuilder:
         seg_mode[rows] = targets[jp["k"]] if len(rows) else seg_mode[rows]
         seg_t[rows], seg_x[rows], seg_r[rows] = jp["t"], jp["xa"], jp["ra"]
         return BatchTables(step_run=st["run"], step_segment=offset[st["run"]] + st["j"],
-                           t0=st["t0"], h=st["h"], theta=st["theta"], y0=st["y0"],
-                           y1=st["y1"], Q=st["Q"], segment_offset=offset,
+                           t0=st["t0"], h=st["h"], theta=st["theta"], rows=st["rows"],
+                           y0=st["y0"], y1=st["y1"], Q=st["Q"], segment_offset=offset,
                            segment_mode=seg_mode, segment_t=seg_t, segment_x=seg_x,
                            segment_registers=seg_r, parameters=self.P.T.copy())
 
@@ -583,12 +588,13 @@ class _TraceBuilder:
         start_mode = modes[self.mode0[i]]
         for j in range(len(jumps) + 1):
             sel = np.nonzero(seg_j == j)[0] + s0
+            rows = st["rows"][sel]
             ts = np.concatenate([[start_t], st["t0"][sel] + st["theta"][sel] * st["h"][sel]])
-            xs = np.concatenate([start_x[None, :], st["y1"][sel]])
+            xs = np.concatenate([start_x[None, :], st["y1"][rows]])
             dense = None
             if st["Q"] is not None:
-                dense = (st["t0"][sel], st["h"][sel], st["theta"][sel], st["y0"][sel],
-                         st["Q"][sel])
+                dense = (st["t0"][sel], st["h"][sel], st["theta"][sel], st["y0"][rows],
+                         st["Q"][rows])
             segments.append(Segment(mode=start_mode, j=j, t=ts, x=xs,
                                     registers=start_r.copy(), dense=dense))
             if j < len(jumps):

@@ -181,8 +181,9 @@ class BatchTables:
 
     Steps (s of them, sorted by run, then in time): ``step_run`` (s,), ``step_segment``
     (s,) global segment index, ``t0``, ``h``, ``theta`` (s,) (the step covers
-    [t0, t0 + theta*h]), ``y0``, ``y1`` (s, d), ``Q`` (s, d, 4) or None (recorded
-    without dense output).
+    [t0, t0 + theta*h]); the step's start and end states and dense coefficients are
+    row ``rows[i]`` of ``y0``, ``y1`` (s, d) and ``Q`` (s, d, 4) (None when recorded
+    without dense output), which are kept in the order the simulator produced them.
 
     Segments (g of them; run i owns ``segment_offset[i]`` to ``segment_offset[i+1]``,
     in hybrid-time order): ``segment_mode`` (g,) mode index, ``segment_t``
@@ -196,6 +197,7 @@ class BatchTables:
     t0: np.ndarray
     h: np.ndarray
     theta: np.ndarray
+    rows: np.ndarray
     y0: np.ndarray
     y1: np.ndarray
     Q: np.ndarray | None
@@ -230,14 +232,15 @@ class BatchTables:
         if dense and steps.size:
             theta = np.linspace(0.0, 1.0, per_step + 1)[1:]
             th = theta[:, None] * self.theta[None, steps]                 # (p, s)
-            Qt = self.Q[steps].transpose(1, 0, 2)
-            y0t, h = self.y0[steps].T, self.h[steps]
+            rows = self.rows[steps]
+            Qt = self.Q[rows].transpose(1, 0, 2)
+            y0t, h = self.y0[rows].T, self.h[steps]
             ys = np.stack([rk.dense_state(y0t, Qt, h, row) for row in th])
             t_pts = (self.t0[None, steps] + th * h[None, :]).T.ravel()
             x_pts = ys.transpose(2, 0, 1).reshape(-1, ys.shape[1])
         else:
             t_pts = self.t0[steps] + self.theta[steps] * self.h[steps]
-            x_pts = self.y1[steps]
+            x_pts = self.y1[self.rows[steps]]
         # Steps are sorted by segment, so each kept segment's points are its start
         # followed by its steps' points: place the starts, the rest fills in order.
         chosen = np.flatnonzero(keep)

@@ -199,6 +199,9 @@ def run_campaign(compiled: CompiledAutomaton, consumers: Sequence[Consumer], *,
     record = max((c.record for c in consumers), key=_RECORD_ORDER.__getitem__,
                  default="jumps")
     chunk = max(1, int(chunk))
+    if workers > 1 and total:
+        # Every worker gets work even when the campaign is a single chunk's worth.
+        chunk = min(chunk, math.ceil(total / workers))
     starts = list(range(0, total, chunk))
     records: list[list[Any]] = [[] for _ in consumers]
     active = [True] * len(consumers)
