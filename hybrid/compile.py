@@ -88,16 +88,37 @@ def _rename(exprs: Sequence[sympy.Basic]) -> tuple[list[sympy.Basic], set[str]]:
     return [e.xreplace(mapping) for e in exprs], used
 
 
+Definitions = Sequence[tuple[sympy.Symbol, sympy.Basic]]
+
+
+def _needed(exprs: Sequence[sympy.Basic], defs: Definitions) -> list:
+    """The definitions ``exprs`` use, directly or through each other, in order."""
+    index = {s: i for i, (s, _) in enumerate(defs)}
+    need: set[sympy.Symbol] = set()
+    stack = [s for e in exprs for s in e.free_symbols if s in index]
+    while stack:
+        s = stack.pop()
+        if s not in need:
+            need.add(s)
+            stack += [u for u in defs[index[s]][1].free_symbols if u in index]
+    return [(s, e) for s, e in defs if s in need]
+
+
 def generate_source(name: str, exprs: Sequence[sympy.Basic], layout: _Layout,
-                    kind: str) -> str:
+                    kind: str, defs: Definitions = ()) -> str:
     """Python source of a batch function evaluating ``exprs``.
 
     ``kind`` is ``"rows"`` (returns an array of shape (len(exprs), n)), ``"value"``
     (one expression, returns shape (n,)) or ``"bool"`` (one condition, shape (n,)).
     Value and condition functions broadcast: with ``t`` of shape (s, n), ``X`` of
     shape (d, s, n) and ``R``, ``P`` of shape (m, 1, n), (k, 1, n) they return (s, n).
+    ``defs`` are named intermediate values (the file's lets, in order, and derived
+    ones) that ``exprs`` may use: each needed one is computed once, as a variable, so
+    nested lets never blow up into a tree.
     """
-    renamed, used = _rename(exprs)
+    needed = _needed(exprs, defs)
+    renamed_all, used = _rename([e for _, e in needed] + list(exprs))
+    renamed_defs, renamed = renamed_all[:len(needed)], renamed_all[len(needed):]
     replacements, reduced = sympy.cse(renamed, symbols=sympy.numbered_symbols("c_"),
                                       optimizations=None, order="none")
     p = _printer()
@@ -105,6 +126,8 @@ def generate_source(name: str, exprs: Sequence[sympy.Basic], layout: _Layout,
     if "t" in used:
         lines.append(f"    {_py('t')} = t")
     lines += layout.unpack_lines(used)
+    for (sym, _), body in zip(needed, renamed_defs):
+        lines.append(f"    {_py(sym.name)} = {p.doprint(body)}")
     for sym, sub in replacements:
         lines.append(f"    {sym} = {p.doprint(sub)}")
     if kind == "rows":
@@ -120,8 +143,8 @@ def generate_source(name: str, exprs: Sequence[sympy.Basic], layout: _Layout,
 
 
 def _compile(name: str, exprs: Sequence[sympy.Basic], layout: _Layout,
-             kind: str) -> BatchFunction:
-    source = generate_source(name, exprs, layout, kind)
+             kind: str, defs: Definitions = ()) -> BatchFunction:
+    source = generate_source(name, exprs, layout, kind, defs)
     namespace = _namespace()
     code = compile(source, f"<hybrid.compile {name}>", "exec")
     exec(code, namespace)  # noqa: S102 - our own printout of a validated sympy tree
@@ -217,7 +240,7 @@ def compile_expression(automaton: HybridAutomaton, text: str) -> BatchFunction:
     Raises ExpressionError for text outside the language or with unknown names.
     """
     names = automaton.symbols
-    lets = automaton.expanded_lets()
+    lets = [(symbol(n), e) for n, e in automaton.lets]
     try:
         e, kind = _expr.parse_expression(text, names), "value"
     except Exception as first:  # a condition is not an expression: try that grammar
@@ -226,7 +249,32 @@ def compile_expression(automaton: HybridAutomaton, text: str) -> BatchFunction:
         except Exception:
             raise first from None
     layout = _Layout(automaton.state, automaton.registers, automaton.parameter_names)
-    return _compile("expression", [e.xreplace(lets)], layout, kind)
+    return _compile("expression", [e], layout, kind, lets)
+
+
+def _dot(name: str) -> sympy.Symbol:
+    # Leading double underscores: never a name of a file (the loader refuses them).
+    return symbol(f"__dot_{name}")
+
+
+def _rate(expr: sympy.Basic, state: Sequence[sympy.Symbol], flow: Sequence[sympy.Basic],
+          dots: Definitions) -> sympy.Basic:
+    """d expr / dt along ``flow``, lets kept as symbols: d/dt L is the symbol of its
+    definition in ``dots``."""
+    out = sympy.diff(expr, TIME) + sum(sympy.diff(expr, s) * f for s, f in zip(state, flow))
+    for d, _ in dots:
+        let = symbol(d.name[len("__dot_"):])
+        out += sympy.diff(expr, let) * d
+    return out
+
+
+def _let_rates(lets: Definitions, state: Sequence[sympy.Symbol],
+               flow: Sequence[sympy.Basic]) -> list:
+    """Definitions of every let's time derivative along ``flow``, in let order."""
+    dots: list[tuple[sympy.Symbol, sympy.Basic]] = []
+    for name_sym, definition in lets:
+        dots.append((_dot(name_sym.name), _rate(definition, state, flow, dots)))
+    return dots
 
 
 def compile_automaton(automaton: HybridAutomaton) -> CompiledAutomaton:
@@ -242,39 +290,38 @@ def compile_automaton(automaton: HybridAutomaton) -> CompiledAutomaton:
     """
     a = automaton
     layout = _Layout(a.state, a.registers, a.parameter_names)
-    lets = a.expanded_lets()  # once: expanding is the costly part of compiling
-
-    def ex(e: sympy.Basic) -> sympy.Basic:
-        return e.xreplace(lets)
+    lets = [(symbol(n), e) for n, e in a.lets]
     state_syms = [symbol(s) for s in a.state]
     mode_index = {m.name: k for k, m in enumerate(a.modes)}
-    flows_expanded = [[ex(f) for f in m.flow] for m in a.modes]
+    # Time derivatives of the lets along each mode's flow, as definitions too (chain
+    # rule through the lets, which stay named), for the guards' rates.
+    dots = [_let_rates(lets, state_syms, m.flow) for m in a.modes]
 
-    flows = tuple(_compile(f"flow_{k}", fl, layout, "rows")
-                  for k, fl in enumerate(flows_expanded))
+    flows = tuple(_compile(f"flow_{k}", list(m.flow), layout, "rows", lets)
+                  for k, m in enumerate(a.modes))
     guards, rates, provided, resets = [], [], [], []
     for k, tr in enumerate(a.transitions):
-        g = ex(tr.guard.function)
-        guards.append(_compile(f"guard_{k}", [g], layout, "value"))
-        f = flows_expanded[mode_index[tr.source]]
-        rate = sympy.diff(g, TIME) + sum(sympy.diff(g, s) * fi
-                                         for s, fi in zip(state_syms, f))
-        rates.append(_compile(f"guard_rate_{k}", [rate], layout, "value"))
+        g = tr.guard.function
+        guards.append(_compile(f"guard_{k}", [g], layout, "value", lets))
+        q = mode_index[tr.source]
+        rate = _rate(g, state_syms, a.modes[q].flow, dots[q])
+        rates.append(_compile(f"guard_rate_{k}", [rate], layout, "value",
+                              lets + dots[q]))
         provided.append(None if tr.provided is None else
-                        _compile(f"provided_{k}", [ex(tr.provided)], layout, "bool"))
+                        _compile(f"provided_{k}", [tr.provided], layout, "bool", lets))
         assigned = dict(tr.reset)
-        new = [ex(assigned.get(n, symbol(n))) for n in (*a.state, *a.registers)]
-        resets.append(_compile(f"reset_{k}", new, layout, "rows"))
+        new = [assigned.get(n, symbol(n)) for n in (*a.state, *a.registers)]
+        resets.append(_compile(f"reset_{k}", new, layout, "rows", lets))
     invariants = tuple(None if m.invariant is None else
-                       _compile(f"invariant_{k}", [ex(m.invariant)], layout, "bool")
+                       _compile(f"invariant_{k}", [m.invariant], layout, "bool", lets)
                        for k, m in enumerate(a.modes))
     lyap = tuple(None if m.lyapunov is None else
-                 _compile(f"lyapunov_{k}", [ex(m.lyapunov)], layout, "value")
+                 _compile(f"lyapunov_{k}", [m.lyapunov], layout, "value", lets)
                  for k, m in enumerate(a.modes))
     init_state = _compile("initial_state", list(a.initial.state), layout, "rows")
-    init_regs = [ex(e) for e in a.initial.registers] if a.registers else []
-    # Initial registers may use lets of the initial state: expanded above.
-    init_registers = _compile("initial_registers", init_regs, layout, "rows")
+    init_regs = list(a.initial.registers) if a.registers else []
+    # Initial registers may use lets of the initial state.
+    init_registers = _compile("initial_registers", init_regs, layout, "rows", lets)
     params = _compile("parameters", [e for _, e in a.parameters], layout, "rows")
     return CompiledAutomaton(
         automaton=a, flows=flows, guards=tuple(guards), guard_rates=tuple(rates),

@@ -12,7 +12,7 @@ last axis has length n (one entry per (trajectory, transition) pair).
 """
 from __future__ import annotations
 
-__all__ = ["SAMPLES", "fired", "first_crossing", "locate_crossing", "minimize_on",
+__all__ = ["SAMPLES", "MIDPOINTS", "fired", "first_crossing", "under_resolved", "locate_crossing", "minimize_on",
            "locate_change"]
 
 from typing import Callable
@@ -23,6 +23,12 @@ import numpy as np
 #: With the guards' time derivatives at the same points, a crossing pair between two
 #: samples shows as a dip or a peak and is searched for.
 SAMPLES = np.array([0.0, 0.5, 1.0])
+#: Midpoints of the sample intervals, where a guard's value checks its interpolant.
+MIDPOINTS = 0.5 * (SAMPLES[:-1] + SAMPLES[1:])
+#: A step is too long for a guard when, between two samples on the same side of
+#: zero, the cubic Hermite interpolant of the samples misses the guard's value at the
+#: midpoint by more than this fraction of the guard's smallest distance to zero there.
+GUARD_RESOLUTION = 0.25
 #: Iterations of the golden-section search for a dip between two samples.
 DIP_ITERATIONS = 40
 #: Bound on root-finding iterations (Illinois with bisection safeguard).
@@ -104,6 +110,31 @@ def first_crossing(g: np.ndarray, rate: np.ndarray, strict: np.ndarray,
                                          g_hi[sel], np.ones(sel.size, bool), tol[sel])
             open_[sel] = False
     return theta
+
+
+def under_resolved(g: np.ndarray, slope: np.ndarray, g_mid: np.ndarray) -> np.ndarray:
+    """Whether the samples of a guard are too sparse to rule out a hidden crossing.
+
+    Parameters
+    ----------
+    g, slope : (s, n)
+        Guard values at ``SAMPLES`` and their derivatives per unit step fraction
+        (dg/dt times the step).
+    g_mid : (s - 1, n)
+        Guard values at ``MIDPOINTS``.
+
+    Returns
+    -------
+    (n,) bool: some sub-interval without a sign change is not resolved (see
+    ``GUARD_RESOLUTION``); the step should be shortened.
+    """
+    width = np.diff(SAMPLES)[:, None]
+    ga, gb = g[:-1], g[1:]
+    hermite = 0.5 * (ga + gb) + width * (slope[:-1] - slope[1:]) / 8.0
+    miss = np.abs(g_mid - hermite)
+    same_side = (ga > 0) == (gb > 0)
+    near = np.minimum(np.minimum(np.abs(ga), np.abs(gb)), np.abs(g_mid))
+    return np.any(same_side & ~(miss <= GUARD_RESOLUTION * near), axis=0)
 
 
 def minimize_on(fun: ThetaFunction, lo: np.ndarray, hi: np.ndarray,

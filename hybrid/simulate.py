@@ -40,6 +40,14 @@ STEP_FLOOR = 16 * np.finfo(float).eps
 #: max(SMALL_STEP * (1 + |t|), SMALL_STEP_OF_HORIZON * horizon) for more than
 #: MAX_SMALL_STEPS accepted steps in a row is crawling across a discontinuity of its
 #: flow (e.g. sign(x) at x = 0) or is too stiff: it stops with step_underflow.
+#: Below this step (relative to 1 + |t|) a guard is taken as resolved whatever its
+#: samples say (a discontinuous guard never would be).
+RESOLUTION_FLOOR = 1e-7
+#: The next step of a run is at most this many times |g| / |dg/dt| of each positive
+#: guard of its mode at the step end: a guard that changes fast compared to its
+#: distance from zero (an oscillating one, or one about to cross) is never stepped
+#: over by sampling too sparsely (aliasing).
+GUARD_STEP_FACTOR = 3.0
 SMALL_STEP = 1e-9
 SMALL_STEP_OF_HORIZON = 1e-7
 MAX_SMALL_STEPS = 1000
@@ -180,7 +188,7 @@ class _Run:
     # ------------------------------------------------------------ main loop
     def execute(self) -> None:
         everyone = np.arange(self.n)
-        self._settle(everyone, np.full(self.n, -1))
+        self._settle(everyone, np.full(self.n, -1), at_start=True)
         self._start_flow(np.nonzero(self.status == RUNNING)[0], new_step=True)
         while True:
             act = np.nonzero(self.status == RUNNING)[0]
@@ -237,6 +245,11 @@ class _Run:
         cand: list[tuple[int, np.ndarray, np.ndarray]] = []   # (transition, local, theta)
         modes = self.mode[idx]
         tol = self.s.event_tol / h
+        # Steps too long for a guard are retried shorter (above a floor, where a
+        # discontinuous guard could never be resolved).
+        reject = np.zeros(na, dtype=bool)
+        may_reject = h > RESOLUTION_FLOOR * (1 + np.abs(t0))
+        h_guard = np.full(na, np.inf)
         for q in np.unique(modes):
             loc = np.nonzero(modes == q)[0]
             trs = self.c.transitions_from[q]
@@ -250,9 +263,19 @@ class _Run:
             Rs = self.R[:, idx[loc]][:, None, :]
             Ps = self.P[:, idx[loc]][:, None, :]
             ctx = _DenseContext(self, idx[loc], t0[loc], y0[:, loc], Q[:, loc], h[loc])
+            if trs:
+                thm = np.repeat(events.MIDPOINTS[:, None], loc.size, axis=1)
+                Xm = rk.dense_state(y0[:, loc], Q[:, loc], h[loc], thm).transpose(1, 0, 2)
+                tm = t0[loc][None, :] + thm * h[loc][None, :]
             for k in trs:
                 g = self.c.guards[k](ts, Xs, Rs, Ps)
                 rate = self.c.guard_rates[k](ts, Xs, Rs, Ps)
+                g_mid = self.c.guards[k](tm, Xm, Rs, Ps)
+                reject[loc] |= may_reject[loc] & events.under_resolved(
+                    g, rate * h[loc][None, :], g_mid)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    scale = np.where(g[-1] > 0, g[-1] / np.abs(rate[-1]), np.inf)
+                h_guard[loc] = np.minimum(h_guard[loc], GUARD_STEP_FACTOR * scale)
                 strict = np.full(loc.size, self.c.strict[k])
                 theta = events.first_crossing(
                     g, rate, strict, lambda sel, k=k: ctx.subset(sel).guard(k), tol[loc])
@@ -273,13 +296,34 @@ class _Run:
                     theta_inv[loc[f_loc]] = events.locate_change(
                         sub.invariant(q), events.SAMPLES[first], events.SAMPLES[first + 1],
                         tol[loc][f_loc])
+        if reject.any():
+            self.h[idx[reject]] = 0.5 * h[reject]
+            keep = ~reject
+            new = np.cumsum(keep) - 1
+            cand = [(k, new[local[keep[local]]], theta[keep[local]])
+                    for k, local, theta in cand if keep[local].any()]
+            idx, t0, y0, h, y1, f1, Q = (idx[keep], t0[keep], y0[:, keep], h[keep],
+                                         y1[:, keep], f1[:, keep], Q[:, keep])
+            theta_event, theta_inv, tol = theta_event[keep], theta_inv[keep], tol[keep]
+            h_guard = h_guard[keep]
+            if idx.size == 0:
+                return
+        # Floor the guard's bound so that a guard sitting at zero cannot stall a run.
+        floor = RESOLUTION_FLOOR * (1 + np.abs(t0 + h))
+        self.h[idx] = np.minimum(self.h[idx], np.maximum(h_guard, floor))
         self._finish_steps(idx, t0, y0, h, y1, f1, Q, theta_event, theta_inv, cand, tol)
 
     def _finish_steps(self, idx, t0, y0, h, y1, f1, Q, theta_event, theta_inv, cand,
                       tol) -> None:
         na = idx.size
-        violated = np.isfinite(theta_inv) & (theta_inv <= theta_event)
-        cut = np.minimum(np.minimum(theta_event, theta_inv), 1.0)
+        # The invariant left clearly before any guard: the run stops there.  Left at
+        # the instant a guard fires (the guard and the invariant share a surface, as
+        # h <= 0 and h >= 0): the transition wins, and only a run in which none fires
+        # stops.
+        leaves = np.isfinite(theta_inv)
+        early = leaves & (theta_inv < theta_event - tol)
+        tie = leaves & ~early
+        cut = np.minimum(np.where(early, theta_inv, theta_event), 1.0)
         full = cut >= 1.0
         y_end = np.where(full, y1, rk.dense_state(y0, Q, h, cut))
         t_end = np.where(full, t0 + h, t0 + cut * h)
@@ -300,17 +344,12 @@ class _Run:
         self.t[idx] = t_end
         self.X[:, idx] = y_end
         self.F[:, idx] = f1
-        for k in np.nonzero(violated)[0]:
-            i = idx[k]
-            self._stop(i, Status.INVARIANT_VIOLATED,
-                       f"left the invariant of mode {self._mode_name(i)} at "
-                       f"t={t_end[k]:.12g}")
         # Winners: among transitions located within one event tolerance of the
         # earliest, the first listed whose `provided` holds at the event state.
         winner = np.full(na, -1)
         cand.sort(key=lambda c: c[0])
         for k, local, theta in cand:
-            near = (theta <= theta_event[local] + tol[local]) & ~violated[local] \
+            near = (theta <= theta_event[local] + tol[local]) & ~early[local] \
                    & (winner[local] < 0)
             if not near.any():
                 continue
@@ -321,6 +360,12 @@ class _Run:
                 okp = prov(self.t[i], self.X[:, i], self.R[:, i], self.P[:, i])
                 loc = loc[okp]
             winner[loc] = k
+        violated = early | (tie & (winner < 0))
+        for k in np.nonzero(violated)[0]:
+            i = idx[k]
+            self._stop(i, Status.INVARIANT_VIOLATED,
+                       f"left the invariant of mode {self._mode_name(i)} at "
+                       f"t={t_end[k]:.12g}")
         stopped_early = ~full & ~violated
         # A cut step changes the derivative only where a jump happens; elsewhere the
         # flow continues and the FSAL derivative must be recomputed at the cut.
@@ -382,7 +427,7 @@ class _Run:
             self._stop(i, Status.NON_FINITE, f"reset {names[k]} gave a non-finite "
                                              f"value at t={self.t[i]:.12g}")
 
-    def _settle(self, idx: np.ndarray, taken: np.ndarray) -> None:
+    def _settle(self, idx: np.ndarray, taken: np.ndarray, at_start: bool = False) -> None:
         """Event iteration at one instant: fire what already holds on entry."""
         c = self.c
         while idx.size:
@@ -404,7 +449,11 @@ class _Run:
                     if hold.any() and c.provided[k] is not None:
                         hold &= c.provided[k](t, X, R, P)
                     winner[loc[hold]] = k
-            self._check_entry_invariant(idx[winner < 0])
+            if at_start:
+                # After a jump the state lies just past the guard's surface, which
+                # may be the invariant's boundary too (bounce at h <= 0, invariant
+                # h >= 0): it is checked along the flow that follows instead.
+                self._check_entry_invariant(idx[winner < 0])
             firing = winner >= 0
             if not firing.any():
                 return

@@ -50,7 +50,11 @@ def test_plot_writes_a_png(tmp_path):
     (["simulate", BALL, "--set", "nope=1"], "nope"),
     (["simulate", BALL, "--set", "e"], "NAME=VALUE"),
     (["simulate", BALL, "--set", "e=abc"], "must be a number"),
-    (["simulate", BALL, "--horizon", "-1"], "expected a value > 0"),
+    (["simulate", BALL, "--horizon", "-1"], "expected a finite value > 0"),
+    (["simulate", BALL, "--horizon", "nan"], "expected a finite value > 0"),
+    (["plot", BALL, "--horizon", "inf"], "expected a finite value > 0"),
+    (["simulate", BALL, "--seed", "-1"], "expected a seed"),
+    (["check", BALL, "--seed", "x"], "expected a whole number"),
 ])
 def test_bad_input_exits_2_with_a_message_and_no_traceback(argv, fragment, capsys):
     assert main(argv) == 2

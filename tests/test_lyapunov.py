@@ -656,3 +656,23 @@ def test_a_wrong_inverse_is_reported():
     a = loads_or_skip(text)
     (r,) = check_lyapunov(a)
     assert any("does not invert" in n for n in r.notes)
+
+
+def test_time_varying_candidate_is_never_proved():
+    # V = x^2 e^{-t} decreases along x' = 0.1 x, yet x diverges: no proof without a
+    # t-free lower bound, so the honest verdict is unknown.
+    a = loads_or_skip("""
+name: tdep
+state: [x]
+modes:
+  q:
+    flow: {x: 0.1*x}
+    lyapunov: "x**2*exp(-t)"
+initial: {mode: q, state: {x: 0.5}}
+checks:
+  lyapunov:
+    domain: {x: [-1, 1]}
+""")
+    (r,) = check_lyapunov(a)
+    assert r.verdict == "unknown"
+    assert any("depends on t" in n for n in r.notes)

@@ -399,3 +399,64 @@ def test_any_expression_can_be_evaluated_along_a_trace():
     assert flag.dtype == bool and not flag[0] and flag[-1]
     with pytest.raises(ExpressionError, match="did you mean"):
         compile_expression(a, "hh + 1")
+
+
+def test_oscillating_guard_is_not_stepped_over():
+    # With x' = 1 the integrator would take huge steps; sampled at a few points per
+    # step, sin(20 x) aliases.  The guard holds only within 1 ms of t = 4.1626
+    # (the first peak of sin(20t) above 1.004 - 0.001 t).
+    text = """
+name: alias
+state: [x]
+modes:
+  a: {flow: {x: 1}}
+  b: {flow: {x: 0}}
+transitions:
+  - {name: tick, from: a, to: b, when: "sin(20*x) + 0.001*x - 1.004 >= 0"}
+initial: {mode: a, state: {x: 0}}
+simulation: {horizon: 10}
+"""
+    tr = simulate(loads(text)).trace(0)
+    tt = np.linspace(4.16, 4.1626, 200001)
+    first = tt[np.argmax(np.sin(20 * tt) + 0.001 * tt - 1.004 >= 0)]
+    assert [j.transition for j in tr.jumps] == ["tick"]
+    assert tr.jumps[0].t == pytest.approx(first, abs=1e-7)
+
+
+def test_guard_on_the_invariant_boundary_fires_instead_of_violating():
+    # The natural bouncing ball: invariant h >= 0 and guard h <= 0 share a surface.
+    text = BALL.replace("    lyapunov: v**2/2 + g*h\n",
+                        "    lyapunov: v**2/2 + g*h\n    invariant: h >= 0\n")
+    tr = simulate(loads(text), horizon=9).trace(0)
+    assert tr.status is Status.HORIZON
+    assert tr.n_jumps == 5
+    np.testing.assert_allclose(tr.jump_times, ball_times(10.0, 9.81, 0.8, 5), atol=1e-9)
+
+
+def test_deeply_nested_lets_compile_as_shared_values():
+    # 40 lets, each using the previous one twice: expanded, the flow would be a tree
+    # of 2**40 nodes; compiled, each let is computed once.
+    lets = "\n".join(f"  a{k}: sin(a{k - 1}) + cos(a{k - 1})" for k in range(1, 40))
+    text = f"""
+name: chain
+state: [x]
+let:
+  a0: x
+{lets}
+modes:
+  m: {{flow: {{x: -a39}}}}
+transitions:
+  - {{from: m, to: m, when: a39 >= 2}}
+initial: {{mode: m, state: {{x: 0.3}}}}
+simulation: {{horizon: 0.5}}
+"""
+    start = time.perf_counter()
+    c = compile_automaton(loads(text))
+    assert time.perf_counter() - start < 5
+    x = 0.3
+    a = x
+    for _ in range(39):
+        a = math.sin(a) + math.cos(a)
+    f = c.flows[0](np.zeros(1), np.array([[x]]), np.zeros((0, 1)), np.zeros((0, 1)))
+    assert f[0, 0] == pytest.approx(-a, rel=1e-14)
+    assert simulate(c).trace(0).status is Status.HORIZON

@@ -67,10 +67,20 @@ def _positive(kind):
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected a {kind.__name__}, got {text!r}")
-        if value <= 0:
-            raise argparse.ArgumentTypeError(f"expected a value > 0, got {text!r}")
+        if not value > 0 or value == float("inf"):
+            raise argparse.ArgumentTypeError(f"expected a finite value > 0, got {text!r}")
         return value
     return parse
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 0 <= value < 2**63:
+        raise argparse.ArgumentTypeError(f"expected a seed 0 <= S < 2**63, got {text!r}")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -87,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--only", default=None,
                    help="comma-separated subset of lyapunov,mlf,zeno,convergence")
     c.add_argument("--samples", type=_positive(int), default=None)
-    c.add_argument("--seed", type=int, default=None)
+    c.add_argument("--seed", type=_seed, default=None)
     c.add_argument("--format", choices=("text", "markdown", "json"), default="text")
     c.add_argument("--workers", type=_positive(int), default=1)
     c.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -96,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("simulate", help="simulate one run and print its jumps")
     common(s)
     s.add_argument("--horizon", type=_positive(float), default=None)
-    s.add_argument("--seed", type=int, default=None,
+    s.add_argument("--seed", type=_seed, default=None,
                    help="replay the scenario draw of this run seed")
     s.add_argument("--format", choices=("json", "csv"), default="json")
     s.add_argument("--out", default=None, help="write here instead of stdout")
@@ -104,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="plot one run to a PNG")
     common(pl)
     pl.add_argument("--horizon", type=_positive(float), default=None)
-    pl.add_argument("--seed", type=int, default=None)
+    pl.add_argument("--seed", type=_seed, default=None)
     pl.add_argument("--out", default=None, help="PNG path (default: FILE stem + .png)")
     return p
 

@@ -2394,6 +2394,21 @@ def _guarded_mode_result(automaton, mode, options, **kw) -> LyapunovResult:
                               seconds=time.perf_counter() - t0)
 
 
+def _time_varying_is_not_proved(automaton: HybridAutomaton, mode, result):
+    """A candidate V(t, x) proves nothing without a t-free bound W(x) <= V(t, x) for
+    every t >= 0 (V = x^2 e^{-t} decreases along x' = 0.1 x, which diverges): such a
+    "proved" becomes "unknown", with the reason."""
+    if result.verdict != "proved" or mode.lyapunov is None:
+        return result
+    from hybrid.model import TIME
+    if TIME not in automaton.expand(mode.lyapunov).free_symbols:
+        return result
+    why = ("V depends on t: V-dot < 0 holds, but a proof of stability also needs "
+           "W(x) <= V(t, x) for all t >= 0 with W positive definite, which is not "
+           "checked; write V without t")
+    return replace(result, verdict="unknown", notes=tuple(result.notes) + (why,))
+
+
 def check_lyapunov(automaton: HybridAutomaton,
                    options: LyapunovOptions | None = None) -> tuple[LyapunovResult, ...]:
     """The Lyapunov verdict of every checked mode (and of the switched certificate).
@@ -2432,7 +2447,8 @@ def check_lyapunov(automaton: HybridAutomaton,
         spec = options.coordinates_for(m)
         has = mode.lyapunov is not None or (spec is not None and spec.lyapunov is not None)
         if has:
-            results.append(_guarded_mode_result(automaton, m, options))
+            results.append(_time_varying_is_not_proved(
+                automaton, mode, _guarded_mode_result(automaton, m, options)))
             continue
         if options.synthesize == "off":
             raise _err(automaton, "modes", f"mode {m!r} has no lyapunov candidate; give "
