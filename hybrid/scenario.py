@@ -17,6 +17,7 @@ import sympy
 
 from .compile import CompiledAutomaton, compile_automaton
 from .model import Distribution, HybridAutomaton, symbol
+from .simulate import simulate
 from .trace import BatchResult
 
 
@@ -82,7 +83,6 @@ def sample_scenario(model: HybridAutomaton | CompiledAutomaton,
 def simulate_scenario(model: HybridAutomaton | CompiledAutomaton, seeds: Sequence[int],
                       **options) -> BatchResult:
     """Simulate the runs of ``seeds`` (keyword options as :func:`hybrid.simulate`)."""
-    from .simulate import simulate
     compiled = model if isinstance(model, CompiledAutomaton) else compile_automaton(model)
     draw = sample_scenario(compiled, seeds)
     return simulate(compiled, initial_state=draw.state, parameters=draw.parameters,

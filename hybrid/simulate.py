@@ -28,7 +28,8 @@ import numpy as np
 from . import events, rk
 from .compile import CompiledAutomaton, compile_automaton
 from .model import HybridAutomaton, SimulationSettings
-from .trace import STATUS_CODES, BatchResult, BatchTables, Jump, Segment, Status, Trace
+from .trace import (STATUS_CODES, BatchResult, BatchTables, Jump, Segment, Status, Trace,
+                    repeating_cycle)
 
 #: Absolute part of the band around zero inside which a guard just crossed counts as
 #: "on the surface it came through"; the relative part is 10 event tolerances times
@@ -415,7 +416,7 @@ class _Run:
         for i in sel:
             log = self.instant_log[int(i)]
             if len(log) > self.s.max_jumps_per_instant:
-                cycle = _cycle([names[j] for j in log])
+                cycle = repeating_cycle([names[j] for j in log])
                 self._stop(i, Status.ZENO_INSTANT,
                            f"{len(log)} jumps at t={self.t[i]:.12g}; cycle: "
                            + " -> ".join(cycle))
@@ -528,15 +529,6 @@ class _DenseContext:
         return lambda theta: inv(*self._args(theta))
 
 
-def _cycle(names: list[str]) -> list[str]:
-    """The shortest repeating tail of a list of transition names."""
-    for length in range(1, len(names) // 2 + 1):
-        tail = names[-length:]
-        if names[-2 * length:-length] == tail:
-            return tail + [tail[0]]
-    return names[-5:]
-
-
 class _TraceBuilder:
     """Builds :class:`Trace` objects from a finished run's records, lazily."""
 
@@ -592,7 +584,6 @@ class _TraceBuilder:
         if self._index is None:
             self._prepare()
         st, bounds, jp, jbounds = self._index
-        n = len(self.t)
         n_seg = np.diff(jbounds) + 1
         offset = np.concatenate([[0], np.cumsum(n_seg)])
         g = int(offset[-1])

@@ -7,7 +7,8 @@ mode is a segment of one point.
 """
 from __future__ import annotations
 
-__all__ = ["Status", "Jump", "Segment", "Trace", "BatchResult", "BatchTables", "RowsAt"]
+__all__ = ["Status", "Jump", "Segment", "Trace", "BatchResult", "BatchTables", "RowsAt",
+           "repeating_cycle"]
 
 import enum
 from dataclasses import dataclass, field
@@ -52,6 +53,16 @@ _ADVICE = {
 }
 
 STATUS_CODES: tuple[Status, ...] = tuple(Status)
+
+
+def repeating_cycle(names: list[str]) -> list[str]:
+    """The shortest repeating tail of a sequence of transition names, closed
+    (``[a, b, a, b]`` -> ``[a, b, a]``); the last five names when none repeats."""
+    for length in range(1, len(names) // 2 + 1):
+        tail = names[-length:]
+        if names[-2 * length:-length] == tail:
+            return tail + [tail[0]]
+    return names[-5:]
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,6 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from hybrid import Status, compile_automaton, loads, simulate
-from hybrid.model import SimulationSettings
 
 BALL = """
 name: ball
@@ -226,9 +225,9 @@ simulation: {horizon: 5, max_jumps: 2000}
     start = time.perf_counter()
     tr = simulate(loads(text)).trace(0)
     assert time.perf_counter() - start < 20
-    # Located exactly on x = 0 both guards hold, so the switching loops at one
-    # instant; located just past it, the run switches every ~1e-10 s: both are Zeno.
-    assert tr.status in (Status.MAX_JUMPS, Status.ZENO_INSTANT)
+    # Each jump state lies just past x = 0 (never on it, where both guards would hold
+    # and loop at one instant), so the run switches every ~1e-10 s until max_jumps.
+    assert tr.status is Status.MAX_JUMPS and tr.n_jumps == 2000
     # Every switch happens at the surface x = 0, right after t = 1.
     assert tr.jumps[0].t == pytest.approx(1.0, abs=1e-9)
     assert tr.jump_times[-1] - 1.0 < 1e-5
@@ -247,9 +246,10 @@ simulation: {horizon: 5}
     start = time.perf_counter()
     tr = simulate(loads(text)).trace(0)
     assert time.perf_counter() - start < 20
-    # Either the integrator gives up at the discontinuity or it crawls to the
-    # horizon; it never hangs and x stays at the surface.
-    assert tr.status in (Status.STEP_UNDERFLOW, Status.HORIZON)
+    # The integrator crawls across the discontinuity at x = 0 (reached at t = 1) and
+    # is stopped there, with x on the surface, instead of hanging.
+    assert tr.status is Status.STEP_UNDERFLOW and "discontinuous" in tr.message
+    assert tr.t_final == pytest.approx(1.0, abs=1e-3)
     assert abs(tr.x_final[0]) < 1e-6
 
 

@@ -321,6 +321,21 @@ def _parse_coordinates(automaton, raw, path: str) -> tuple:
     return tuple(out)
 
 
+def _per_mode(automaton: HybridAutomaton, raw: Any, key: str, shape: str,
+              parse) -> tuple[tuple[str, Any], ...]:
+    """A per-mode option ``{MODE: value}``: modes checked, each value parsed by
+    ``parse(value, "key.MODE")``."""
+    if not isinstance(raw, Mapping):
+        raise _err(automaton, key, f"expected a mapping MODE: {shape}")
+    out = []
+    for m, value in raw.items():
+        if m not in automaton.mode_names:
+            raise _err(automaton, f"{key}.{m}", f"no mode named {m!r}"
+                       f"{_suggest(m, automaton.mode_names)}")
+        out.append((str(m), parse(value, f"{key}.{m}")))
+    return tuple(out)
+
+
 def lyapunov_options(automaton: HybridAutomaton) -> LyapunovOptions:
     """Parse and validate ``automaton.checks["lyapunov"]``.
 
@@ -365,30 +380,17 @@ def lyapunov_options(automaton: HybridAutomaton) -> LyapunovOptions:
     if "domain" in raw:
         kw["domain"] = _parse_box(automaton, raw["domain"], "domain", boxnames)
     if "domains" in raw:
-        d = raw["domains"]
-        if not isinstance(d, Mapping):
-            raise _err(automaton, "domains", "expected a mapping MODE: {NAME: [low, high]}")
-        out = []
-        for m, box in d.items():
-            if m not in automaton.mode_names:
-                raise _err(automaton, f"domains.{m}", f"no mode named {m!r}"
-                           f"{_suggest(m, automaton.mode_names)}")
-            out.append((str(m), _parse_box(automaton, box, f"domains.{m}", boxnames)))
-        kw["domains"] = tuple(out)
+        kw["domains"] = _per_mode(automaton, raw["domains"], "domains",
+                                  "{NAME: [low, high]}",
+                                  lambda box, key: _parse_box(automaton, box, key, boxnames))
     if "equilibrium" in raw:
         kw["equilibrium"] = _parse_point(automaton, raw["equilibrium"], "equilibrium",
                                          pointnames)
     if "equilibria" in raw:
-        d = raw["equilibria"]
-        if not isinstance(d, Mapping):
-            raise _err(automaton, "equilibria", "expected a mapping MODE: {NAME: value}")
-        out = []
-        for m, pt in d.items():
-            if m not in automaton.mode_names:
-                raise _err(automaton, f"equilibria.{m}", f"no mode named {m!r}"
-                           f"{_suggest(m, automaton.mode_names)}")
-            out.append((str(m), _parse_point(automaton, pt, f"equilibria.{m}", pointnames)))
-        kw["equilibria"] = tuple(out)
+        kw["equilibria"] = _per_mode(automaton, raw["equilibria"], "equilibria",
+                                     "{NAME: value}",
+                                     lambda pt, key: _parse_point(automaton, pt, key,
+                                                                  pointnames))
     if "free" in raw:
         kw["free"] = _parse_names(automaton, raw["free"], "free", pointnames)
     if "methods" in raw:

@@ -758,12 +758,14 @@ def sos_certificate(p: sympy.Expr, variables: Sequence[sympy.Symbol], *,
     lam_basis = _monomials(nv, 0, max(0, 2 * half - 2)) if hpolys else []
     if deadline is not None and time.perf_counter() > deadline:
         return None
-    sol = _sos_solve(pd, basis, gpolys, mbasis, hpolys, lam_basis, ell, positive)
-    if sol is None:
-        return None
-    tv, qv, qis, lams = sol
-    for _ in range(PRUNE_ROUNDS):
-        if tv > MIN_MARGIN or not qv.size:
+    for round_ in range(PRUNE_ROUNDS + 1):
+        if round_ and deadline is not None and time.perf_counter() > deadline:
+            return None
+        sol = _sos_solve(pd, basis, gpolys, mbasis, hpolys, lam_basis, ell, positive)
+        if sol is None:
+            return None
+        tv, qv, qis, lams = sol
+        if round_ == PRUNE_ROUNDS or tv > MIN_MARGIN or not qv.size:
             break
         # monomials the Gram matrix does not use (zero diagonal) keep it singular:
         # drop them and solve again (a cheap stand-in for the Newton polytope)
@@ -773,12 +775,6 @@ def sos_certificate(p: sympy.Expr, variables: Sequence[sympy.Symbol], *,
         if len(keep) == len(basis):
             break
         basis = keep
-        if deadline is not None and time.perf_counter() > deadline:
-            return None
-        sol = _sos_solve(pd, basis, gpolys, mbasis, hpolys, lam_basis, ell, positive)
-        if sol is None:
-            return None
-        tv, qv, qis, lams = sol
     if positive and tv <= MIN_MARGIN:
         return None
     cert = _sos_verify(pd, basis, gpolys, mbasis, hpolys, lam_basis, ell, positive,

@@ -44,6 +44,7 @@ import sympy
 
 from hybrid import CompiledAutomaton, Status, Trace
 from hybrid.model import TIME, symbol
+from hybrid.trace import repeating_cycle
 
 #: Agreeing ratios needed to call a contraction geometric.
 MIN_WINDOW = 8
@@ -455,25 +456,18 @@ def _sliding_fraction(compiled, trace, group, back: dict[str, int]) -> float:
 _CYCLE = re.compile(r"cycle:\s*(.*)$")
 
 
-def _tail_cycle(names: list[str]) -> list[str]:
-    for length in range(1, len(names) // 2 + 1):
-        tail = names[-length:]
-        if names[-2 * length:-length] == tail:
-            return tail + [tail[0]]
-    return names[-5:]
-
-
 def instant_loop(trace: Trace) -> InstantLoop | None:
     """The cycle of a run that stopped with status ``zeno_instant``, named."""
     if trace.status != Status.ZENO_INSTANT:
         return None
     t = trace.t_final
     at = [jp.transition for jp in trace.jumps if jp.t == t]
-    m = _CYCLE.search(trace.message or "")
-    cycle = [s.strip() for s in m.group(1).split("->")] if m else _tail_cycle(at)
-    # Transition names may contain "->": rebuild from the recorded jumps when possible.
     if at:
-        cycle = _tail_cycle(at)
+        # From the recorded jumps: transition names may themselves contain "->".
+        cycle = repeating_cycle(at)
+    else:
+        m = _CYCLE.search(trace.message or "")
+        cycle = [s.strip() for s in m.group(1).split("->")] if m else []
     return InstantLoop(t=float(t), cycle=tuple(cycle), jumps=len(at),
                        message=trace.message)
 
