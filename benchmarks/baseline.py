@@ -8,12 +8,21 @@ already holding on entry), without batching.
 """
 from __future__ import annotations
 
-__all__ = ["solve_ivp_run"]
+__all__ = ["solve_ivp_run", "Baselines", "measure_baselines", "jump_error", "describe",
+           "REFERENCE_RTOL", "REFERENCE_ATOL"]
+
+import time
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from hybrid import CompiledAutomaton
+from hybrid.scenario import sample_scenario
+
+#: Tolerances of the reference solution the jump times of both sides are compared to.
+REFERENCE_RTOL = 1e-12
+REFERENCE_ATOL = 1e-14
 
 
 def _col(v: np.ndarray) -> np.ndarray:
@@ -21,8 +30,8 @@ def _col(v: np.ndarray) -> np.ndarray:
 
 
 def solve_ivp_run(c: CompiledAutomaton, x0: np.ndarray, p: np.ndarray, horizon: float,
-                  rtol: float = 1e-9, atol: float = 1e-12, max_jumps: int = 10_000
-                  ) -> list[tuple[float, str]]:
+                  rtol: float = 1e-9, atol: float = 1e-12, max_jumps: int = 10_000,
+                  method: str = "RK45") -> list[tuple[float, str]]:
     """One run; returns the jumps as (t, transition name)."""
     a = c.automaton
     names = [tr.name for tr in a.transitions]
@@ -58,7 +67,7 @@ def solve_ivp_run(c: CompiledAutomaton, x0: np.ndarray, p: np.ndarray, horizon: 
                     return c.guards[k](np.array([tt]), y.reshape(-1, 1), R, P)[0]
                 ev.terminal, ev.direction = True, -1
                 evs.append(ev)
-            sol = solve_ivp(rhs, (t, horizon), x, method="RK45", rtol=rtol, atol=atol,
+            sol = solve_ivp(rhs, (t, horizon), x, method=method, rtol=rtol, atol=atol,
                             events=evs or None)
             if sol.status != 1:
                 return jumps
@@ -80,3 +89,65 @@ def solve_ivp_run(c: CompiledAutomaton, x0: np.ndarray, p: np.ndarray, horizon: 
         q = c.targets[fired]
         last = fired
     return jumps
+
+
+def jump_error(ours: list[list[tuple[float, str]]], ref: list[list[tuple[float, str]]]
+               ) -> tuple[float, int]:
+    """Largest |t - t_ref| [s] over runs with the reference's jump sequence, and the
+    number of runs whose sequence differs."""
+    worst, differ = 0.0, 0
+    for mine, theirs in zip(ours, ref):
+        if [k for _, k in mine] != [k for _, k in theirs]:
+            differ += 1
+            continue
+        worst = max([worst] + [abs(x - y) for (x, _), (y, _) in zip(mine, theirs)])
+    return worst, differ
+
+
+@dataclass(frozen=True)
+class Baselines:
+    """solve_ivp loops on the same runs: runs/s and jumps per method, and a reference.
+
+    rate, jumps : per solve_ivp method ("RK45", "DOP853") at the file's tolerances;
+    reference : jumps of a DOP853 loop at REFERENCE_RTOL / REFERENCE_ATOL.
+    """
+
+    runs: int
+    rtol: float
+    atol: float
+    rate: dict[str, float]
+    jumps: dict[str, list]
+    reference: list
+
+
+def measure_baselines(c: CompiledAutomaton, n: int, horizon: float,
+                      methods=("RK45", "DOP853")) -> Baselines:
+    """Time plain solve_ivp loops over the first ``n`` scenario runs of ``c``, at the
+    tolerances of the file's ``simulation`` section (the batch simulator's work)."""
+    s = c.automaton.simulation
+    draw = sample_scenario(c, range(n))
+    P = c.parameter_matrix(n, draw.parameters or None)
+    rate, jumps = {}, {}
+    for m in methods:
+        t0 = time.perf_counter()
+        jumps[m] = [solve_ivp_run(c, draw.state[i], P[:, i], horizon, rtol=s.rtol,
+                                  atol=s.atol, method=m) for i in range(n)]
+        rate[m] = n / (time.perf_counter() - t0)
+    reference = [solve_ivp_run(c, draw.state[i], P[:, i], horizon, rtol=REFERENCE_RTOL,
+                               atol=REFERENCE_ATOL, method="DOP853") for i in range(n)]
+    return Baselines(n, s.rtol, s.atol, rate, jumps, reference)
+
+
+def describe(b: Baselines, ours: list) -> str:
+    """Lines stating the loops' speeds and everyone's jump-time error."""
+    lines = [f"solve_ivp loops at the file's rtol {b.rtol:g}, atol {b.atol:g}, over "
+             f"{b.runs} runs:"]
+    for m in b.rate:
+        err, differ = jump_error(b.jumps[m], b.reference)
+        lines.append(f"  {m:>6}: {b.rate[m]:6.2f} runs/s; jump times vs reference "
+                     f"max {err:.1e} s ({differ} runs with another jump sequence)")
+    err, differ = jump_error(ours, b.reference)
+    lines.append(f"  batch simulator: jump times vs reference max {err:.1e} s "
+                 f"({differ} runs with another jump sequence)")
+    lines.append(f"  (reference: DOP853 at rtol {REFERENCE_RTOL:g}, atol {REFERENCE_ATOL:g})")
+    return "\n".join(lines)

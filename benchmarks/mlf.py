@@ -5,13 +5,17 @@
 
 Prints, for the three-mode robot over 40 s:
 
-* runs/s of the MLF campaign (batch simulator, chunks of 500 runs, dense output, the
-  MLF per-run check) for each size, each size in a fresh process so that its peak
-  resident memory (``resource.getrusage``) is its own;
-* the ratio to a plain ``scipy.integrate.solve_ivp`` loop on the same file (per run,
-  one ``solve_ivp`` per mode segment, terminal events from the compiled guards
-  ``c.guards[k]`` evaluated on one column, rtol 1e-9, resets from ``c.resets[k]``),
-  measured on ``--baseline-runs`` runs, with a check that both give the same jumps;
+* runs/s of the MLF campaign (batch simulator with the file's ``simulation``
+  settings, chunks of 1000 runs, dense output, the MLF per-run check) for each size,
+  each size in a fresh process so that its peak resident memory
+  (``resource.getrusage``) is its own;
+* the ratio to plain ``scipy.integrate.solve_ivp`` loops on the same file and the same
+  tolerances (per run, one ``solve_ivp`` per mode segment, terminal events from the
+  compiled guards ``c.guards[k]`` evaluated on one column, resets from
+  ``c.resets[k]``), RK45 (the plain loop) and DOP853 (the batch simulator's method
+  for the robot), measured on ``--baseline-runs`` runs; and the jump times of all
+  three against a DOP853 reference at rtol 1e-12, so that the ratio compares equally
+  accurate work;
 * how the cost grows with the horizon (10, 20, 40, 80 s) and with the number of
   obstacles (1, 2, 4, 8 obstacles on a longer reference, same per-obstacle layout).
 """
@@ -33,27 +37,16 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from hybrid import compile_automaton, load  # noqa: E402
-from hybrid.scenario import sample_scenario  # noqa: E402
 from verify.campaign import run_campaign  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from baseline import solve_ivp_run  # noqa: E402
+from baseline import describe, measure_baselines  # noqa: E402
 from verify.mlf import MLFConsumer, MLFOptions  # noqa: E402
 
 DEFAULT_FILE = os.path.join(ROOT, "sims", "robot", "three_mode.yaml")
 HORIZON = 40.0
 #: Spacing of obstacles along the reference in the obstacle-count study [m].
 OBSTACLE_SPACING = 15.0
-
-
-# ---------------------------------------------------------------- baseline
-def baseline(path, n, horizon):
-    c = compile_automaton(load(path))
-    draw = sample_scenario(c, range(n))
-    P = c.parameter_matrix(n, draw.parameters or None)
-    t0 = time.perf_counter()
-    out = [solve_ivp_run(c, draw.state[i], P[:, i], horizon) for i in range(n)]
-    return time.perf_counter() - t0, out
 
 
 # ---------------------------------------------------------------- one size
@@ -144,26 +137,20 @@ def main(argv=None) -> int:
     print(f"# MLF campaign benchmark: {os.path.relpath(args.file, ROOT)}, horizon "
           f"{args.horizon:g} s, workers {args.workers}, {os.cpu_count()} CPUs")
 
-    # Baseline, and agreement of the jumps with the batch simulator.
-    t_base, base = baseline(args.file, n_base, args.horizon)
-    base_rate = n_base / t_base
+    # Baselines, and the accuracy of everyone's jumps against a tight reference.
+    b = measure_baselines(compile_automaton(load(args.file)), n_base, args.horizon)
     ref = one_size(args.file, n_base, args.horizon, 1, record_jumps=True)
-    same = 0
-    dt = 0.0
-    for bj, sj in zip(base, ref["jumps"]):
-        if [k for _, k in bj] == [s for _, s in sj]:
-            same += 1
-            dt = max([dt] + [abs(x - y[0]) for (x, _), y in zip(bj, sj)])
-    print(f"baseline (solve_ivp per segment, rtol 1e-9): {n_base} runs in {t_base:.2f} s "
-          f"= {base_rate:.2f} runs/s; same jump sequence as the batch simulator in "
-          f"{same}/{n_base} runs (max |dt| {dt:.2g} s)")
+    print(f"batch simulator: method {load(args.file).simulation.method}")
+    print(describe(b, [[(t, k) for t, k in run] for run in ref["jumps"]]))
 
-    print("\n| runs | seconds | runs/s | x baseline | peak RSS MiB | violations |")
-    print("|---:|---:|---:|---:|---:|---:|")
+    print("\n| runs | seconds | runs/s | x RK45 loop | x DOP853 loop | peak RSS MiB | "
+          "violations |")
+    print("|---:|---:|---:|---:|---:|---:|---:|")
     for n in sizes:
         r = subprocess_size(args.file, n, args.horizon, args.workers)
         print(f"| {n} | {r['seconds']:.2f} | {r['runs_per_s']:.1f} | "
-              f"{r['runs_per_s'] / base_rate:.0f} | {r['peak_rss_mib']:.0f} | "
+              f"{r['runs_per_s'] / b.rate['RK45']:.0f} | "
+              f"{r['runs_per_s'] / b.rate['DOP853']:.0f} | {r['peak_rss_mib']:.0f} | "
               f"{r['violations']} |", flush=True)
 
     n_scale = 100 if args.quick else 300

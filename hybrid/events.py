@@ -12,8 +12,8 @@ last axis has length n (one entry per (trajectory, transition) pair).
 """
 from __future__ import annotations
 
-__all__ = ["SAMPLES", "MIDPOINTS", "fired", "first_crossing", "under_resolved", "locate_crossing", "minimize_on",
-           "locate_change"]
+__all__ = ["SAMPLES", "MIDPOINTS", "PROBES", "fired", "first_crossing", "under_resolved",
+           "locate_crossing", "minimize_on", "locate_change"]
 
 from typing import Callable
 
@@ -25,6 +25,8 @@ import numpy as np
 SAMPLES = np.array([0.0, 0.5, 1.0])
 #: Midpoints of the sample intervals, where a guard's value checks its interpolant.
 MIDPOINTS = 0.5 * (SAMPLES[:-1] + SAMPLES[1:])
+#: Samples then midpoints: where guards are evaluated in one call per step.
+PROBES = np.concatenate([SAMPLES, MIDPOINTS])
 #: A step is too long for a guard when, between two samples on the same side of
 #: zero, the cubic Hermite interpolant of the samples misses the guard's value at the
 #: midpoint by more than this fraction of the guard's smallest distance to zero there.

@@ -43,6 +43,7 @@ from .expr import parse_condition, parse_distribution, parse_expression, parse_g
 from .model import (TIME, Circle, Distribution, Guard, HybridAutomaton, Initial, Mode,
                     PlotSpec, Scenario, SimulationSettings, Transition,
                     resolve_parameters, symbol)
+from .tableaus import METHODS
 
 # --------------------------------------------------------------------------- names
 
@@ -69,7 +70,7 @@ SCENARIO_KEYS = ("state", "parameters")
 PLOT_KEYS = ("xy", "circles")
 CIRCLE_KEYS = ("x", "y", "r", "label")
 SIMULATION_KEYS = ("horizon", "rtol", "atol", "event_tol", "max_step", "max_jumps",
-                   "max_jumps_per_instant")
+                   "max_jumps_per_instant", "method")
 
 
 def _name_problem(name: Any) -> str | None:
@@ -1060,6 +1061,15 @@ class _Builder:
         settings = {}
         for key, item in raw.items():
             if item is None:
+                continue
+            if key == "method":
+                method = self.string(item, "simulation.method", "simulation.method")
+                if method not in METHODS:
+                    raise self.error(
+                        f"simulation.method={method!r} is not a method"
+                        f"{_suggest(method, METHODS)}; expected one of "
+                        f"{', '.join(METHODS)}", "simulation.method")
+                settings[key] = method
                 continue
             settings[key] = self.number(
                 item, f"simulation.{key}", f"simulation.{key}", positive=True,

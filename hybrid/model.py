@@ -148,6 +148,10 @@ class SimulationSettings:
     max_step: float = float("inf")
     max_jumps: int = 10_000
     max_jumps_per_instant: int = 100
+    #: Runge-Kutta pair, a name of :data:`hybrid.tableaus.METHODS`: "dopri5"
+    #: (Dormand-Prince 5(4)) or "dop853" (Dormand-Prince 8(5,3), fewer steps at tight
+    #: tolerances).
+    method: str = "dopri5"
 
 
 @dataclass(frozen=True)

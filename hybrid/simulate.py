@@ -26,6 +26,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from . import events, rk
+from .tableaus import METHODS
 from .compile import CompiledAutomaton, compile_automaton
 from .model import HybridAutomaton, SimulationSettings
 from .trace import (STATUS_CODES, BatchResult, BatchTables, Jump, Segment, Status, Trace,
@@ -103,6 +104,9 @@ def simulate(model: HybridAutomaton | CompiledAutomaton, *, n: int | None = None
         raise ValueError(f"horizon={horizon!r}: expected a finite time >= 0 seconds")
     if record not in RECORD_LEVELS:
         raise ValueError(f"record={record!r}: expected one of {RECORD_LEVELS}")
+    if settings.method not in METHODS:
+        raise ValueError(f"settings.method={settings.method!r}: expected one of "
+                         f"{tuple(METHODS)}")
     if n is None:
         n = 1 if initial_state is None else int(np.shape(initial_state)[0])
     if n < 0:
@@ -133,6 +137,7 @@ class _Run:
                  P: np.ndarray, mode: np.ndarray):
         self.c = compiled
         self.s = settings
+        self.tableau = METHODS[settings.method]
         self.horizon = horizon
         self.record = record
         n = X.shape[1]
@@ -213,7 +218,8 @@ class _Run:
             limit = np.maximum(np.minimum(self.horizon - self.t[idx], self.s.max_step),
                                0.0)
             self.h[idx] = rk.initial_step(self._rhs(idx), self.t[idx], self.X[:, idx],
-                                          F, self.s.rtol, self.s.atol, limit)
+                                          F, self.s.rtol, self.s.atol, limit,
+                                          self.tableau.error_order)
         done = self.t[idx] >= self.horizon
         for i in idx[done & (self.status[idx] == RUNNING)]:
             self._stop(i, Status.HORIZON, "")
@@ -222,9 +228,9 @@ class _Run:
         s = self.s
         t, Y, F = self.t[act], self.X[:, act], self.F[:, act]
         h = np.minimum(np.minimum(self.h[act], self.horizon - t), s.max_step)
-        step = rk.dopri_step(self._rhs(act), t, Y, F, h)
-        norm = rk.error_norm(step.error, Y, step.y_new, s.rtol, s.atol)
-        factor = rk.step_factor(norm)
+        step = rk.rk_step(self.tableau, self._rhs(act), t, Y, F, h)
+        norm = rk.error_norm(self.tableau, step.error, Y, step.y_new, s.rtol, s.atol)
+        factor = rk.step_factor(norm, self.tableau.error_order)
         ok = norm <= 1.0
         self.h[act] = h * np.where(ok, factor, np.minimum(factor, 1.0))
         floor = STEP_FLOOR * np.maximum(1.0, np.abs(t))
@@ -236,7 +242,7 @@ class _Run:
         if ok.any():
             sel = np.nonzero(ok)[0]
             self._accept(act[sel], t[sel], Y[:, sel], h[sel], step.y_new[:, sel],
-                         step.f_new[:, sel], step.Q[:, sel])
+                         step.f_new[:, sel], step.Q[:, :, sel])
 
     # ------------------------------------------------------------ events
     def _accept(self, idx, t0, y0, h, y1, f1, Q) -> None:
@@ -257,21 +263,23 @@ class _Run:
             inv = self.c.invariants[q]
             if not trs and inv is None:
                 continue
-            th = np.repeat(events.SAMPLES[:, None], loc.size, axis=1)           # (S, nl)
-            Ys = rk.dense_state(y0[:, loc], Q[:, loc], h[loc], th)             # (S, d, nl)
-            ts = t0[loc][None, :] + th * h[loc][None, :]
-            Xs = Ys.transpose(1, 0, 2)                                        # (d, S, nl)
+            # Guards at the samples and the midpoints, invariants at the samples:
+            # one dense evaluation and one call per guard.
+            S = events.SAMPLES.size
+            probes = events.PROBES if trs else events.SAMPLES
+            th = np.broadcast_to(probes[:, None], (probes.size, loc.size))     # (S', nl)
+            yl, Ql, hl, tl = y0[:, loc], Q[:, :, loc], h[loc], t0[loc]
+            Ys = rk.dense_state(yl, Ql, hl, th)                               # (S', d, nl)
+            t_all = tl[None, :] + th * hl[None, :]
+            X_all = Ys.transpose(1, 0, 2)                                     # (d, S', nl)
+            ts, Xs = t_all[:S], X_all[:, :S]
             Rs = self.R[:, idx[loc]][:, None, :]
             Ps = self.P[:, idx[loc]][:, None, :]
-            ctx = _DenseContext(self, idx[loc], t0[loc], y0[:, loc], Q[:, loc], h[loc])
-            if trs:
-                thm = np.repeat(events.MIDPOINTS[:, None], loc.size, axis=1)
-                Xm = rk.dense_state(y0[:, loc], Q[:, loc], h[loc], thm).transpose(1, 0, 2)
-                tm = t0[loc][None, :] + thm * h[loc][None, :]
+            ctx = _DenseContext(self, idx[loc], tl, yl, Ql, hl)
             for k in trs:
-                g = self.c.guards[k](ts, Xs, Rs, Ps)
+                g_all = self.c.guards[k](t_all, X_all, Rs, Ps)
+                g, g_mid = g_all[:S], g_all[S:]
                 rate = self.c.guard_rates[k](ts, Xs, Rs, Ps)
-                g_mid = self.c.guards[k](tm, Xm, Rs, Ps)
                 reject[loc] |= may_reject[loc] & events.under_resolved(
                     g, rate * h[loc][None, :], g_mid)
                 with np.errstate(divide="ignore", invalid="ignore"):
@@ -304,7 +312,7 @@ class _Run:
             cand = [(k, new[local[keep[local]]], theta[keep[local]])
                     for k, local, theta in cand if keep[local].any()]
             idx, t0, y0, h, y1, f1, Q = (idx[keep], t0[keep], y0[:, keep], h[keep],
-                                         y1[:, keep], f1[:, keep], Q[:, keep])
+                                         y1[:, keep], f1[:, keep], Q[:, :, keep])
             theta_event, theta_inv, tol = theta_event[keep], theta_inv[keep], tol[keep]
             h_guard = h_guard[keep]
             if idx.size == 0:
@@ -488,7 +496,7 @@ class _Run:
     def _record_steps(self, idx, t0, h, theta, y0, Q, y_end) -> None:
         if self.record == "jumps":
             return
-        dense = Q.transpose(1, 0, 2).copy() if self.record == "dense" else None
+        dense = Q.transpose(2, 1, 0).copy() if self.record == "dense" else None
         self.steps.append((idx.copy(), self.jumps[idx].copy(), t0.copy(), h.copy(),
                            theta.copy(), y0.T.copy(), dense, y_end.T.copy()))
 
@@ -513,7 +521,7 @@ class _DenseContext:
 
     def subset(self, sel: np.ndarray) -> "_DenseContext":
         return _DenseContext(self.run, self.idx[sel], self.t0[sel], self.y0[:, sel],
-                             self.Q[:, sel], self.h[sel])
+                             self.Q[:, :, sel], self.h[sel])
 
     def _args(self, theta):
         X = rk.dense_state(self.y0, self.Q, self.h, theta)

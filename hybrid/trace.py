@@ -86,9 +86,10 @@ class Segment:
 
     t : (k,) times of the step ends (first entry the start of the segment);
     x : (k, d) states there; registers : (m,) constant along the flow.
-    dense : None or (t0 (s,), h (s,), theta_end (s,), y0 (s, d), Q (s, d, 4)) for the
+    dense : None or (t0 (s,), h (s,), theta_end (s,), y0 (s, d), Q (s, d, p)) for the
     s steps, so that states between the points can be evaluated exactly as the
-    integrator produced them.
+    integrator produced them: ``y0 + h * sum_j Q[..., j] * theta**(j+1)`` with p = 4
+    (dopri5) or 7 (dop853) coefficients (:func:`hybrid.rk.dense_state`).
     """
 
     mode: str
@@ -106,8 +107,7 @@ class Segment:
         t0, h, th_end, y0, Q = self.dense
         theta = np.linspace(0.0, 1.0, per_step + 1)[1:]
         th = theta[:, None] * th_end[None, :]                       # (p, s)
-        ys = [rk.dense_state(y0.T, Q.transpose(1, 0, 2), h, row) for row in th]
-        ys = np.stack(ys)                                            # (p, d, s)
+        ys = rk.dense_state(y0.T, Q.transpose(2, 1, 0), h, th)     # (p, d, s)
         ts = t0[None, :] + th * h[None, :]
         order_t = np.concatenate([[self.t[0]], ts.T.ravel()])
         order_x = np.concatenate([self.x[:1], ys.transpose(2, 0, 1).reshape(-1, ys.shape[1])])
@@ -193,7 +193,7 @@ class BatchTables:
     Steps (s of them, sorted by run, then in time): ``step_run`` (s,), ``step_segment``
     (s,) global segment index, ``t0``, ``h``, ``theta`` (s,) (the step covers
     [t0, t0 + theta*h]); the step's start and end states and dense coefficients are
-    row ``rows[i]`` of ``y0``, ``y1`` (s, d) and ``Q`` (s, d, 4) (None when recorded
+    row ``rows[i]`` of ``y0``, ``y1`` (s, d) and ``Q`` (s, d, p) (None when recorded
     without dense output), which are kept in the order the simulator produced them.
 
     Segments (g of them; run i owns ``segment_offset[i]`` to ``segment_offset[i+1]``,
@@ -244,9 +244,9 @@ class BatchTables:
             theta = np.linspace(0.0, 1.0, per_step + 1)[1:]
             th = theta[:, None] * self.theta[None, steps]                 # (p, s)
             rows = self.rows[steps]
-            Qt = self.Q[rows].transpose(1, 0, 2)
+            Qt = self.Q[rows].transpose(2, 1, 0)
             y0t, h = self.y0[rows].T, self.h[steps]
-            ys = np.stack([rk.dense_state(y0t, Qt, h, row) for row in th])
+            ys = rk.dense_state(y0t, Qt, h, th)                           # (p, d, s)
             t_pts = (self.t0[None, steps] + th * h[None, :]).T.ravel()
             x_pts = ys.transpose(2, 0, 1).reshape(-1, ys.shape[1])
         else:

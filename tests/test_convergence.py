@@ -1,6 +1,7 @@
 """verify.convergence: observed times, the go-to-goal bound, rate proofs."""
 import math
 import os
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -8,7 +9,7 @@ import sympy
 from mpmath import iv
 from scipy.integrate import solve_ivp
 
-from hybrid import compile_automaton, load, simulate_scenario
+from hybrid import compile_automaton, load, loads, simulate_scenario
 from hybrid.expr import sinc, wrap
 from verify import convergence as conv
 from verify.convergence import (ConvergenceOptions, check_convergence, go_to_goal_bound,
@@ -17,6 +18,7 @@ from verify.convergence import (ConvergenceOptions, check_convergence, go_to_goa
 DATA = os.path.join(os.path.dirname(__file__), "data")
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 THREE_MODE = os.path.join(ROOT, "sims", "robot", "three_mode.yaml")
+DEFAULT_RECHECK = dict(conv.RECHECK_SETTINGS)
 
 
 def closed_loop_time(d0, th0, df, vmax, k2, k3):
@@ -161,3 +163,32 @@ def test_no_entry_is_unknown():
     r = check_convergence(c, traces, ConvergenceOptions(mode="done", target="x <= 0",
                                                         samples=2, horizon=1))
     assert r.entries == 0 and r.verdict == "unknown"
+
+
+
+def robot_seed_39(monkeypatch, recheck):
+    """Run 39 of the robot with dop853 at rtol 1e-8: its second go-to-goal entry
+    reaches d <= dmin 1.6e-6 s after the exact (and certified) bound."""
+    monkeypatch.setattr(conv, "RECHECK_SETTINGS", recheck)
+    a = load(THREE_MODE)
+    a = replace(a, simulation=replace(a.simulation, method="dop853", rtol=1e-8,
+                                      atol=1e-10))
+    c = compile_automaton(a)
+    traces = simulate_scenario(c, [39], horizon=40, record="steps").traces()
+    return check_convergence(c, traces, ConvergenceOptions(
+        mode="GG", target="d <= dmin", samples=1, horizon=40))
+
+
+def test_an_observed_time_above_an_exact_bound_is_re_simulated_before_it_fails(
+        monkeypatch):
+    # Re-simulated with the file's own settings, the excess stands: fail.
+    r = robot_seed_39(monkeypatch, {})
+    assert r.verdict == "fail" and r.bound_kind == "certified"
+    assert r.worst["time"] > r.worst["bound"] + conv.TIME_TOL
+    assert r.worst["why"].startswith("observed time above the bound (also when")
+    # With the default re-simulation (dop853, rtol 1e-12) it was integration error.
+    r = robot_seed_39(monkeypatch, DEFAULT_RECHECK)
+    assert r.verdict == "pass"
+    assert r.observed_max <= r.bound + conv.TIME_TOL
+    assert "re-simulated with method dop853, rtol 1e-12" in r.explanation
+    assert "1 within it" in r.explanation

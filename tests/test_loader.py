@@ -105,6 +105,8 @@ def test_y_is_a_state_variable_not_a_boolean():
     assert a.simulation.max_step == math.inf
     assert a.simulation.max_jumps_per_instant == 10
     assert a.simulation.rtol == pytest.approx(1e-9)
+    assert a.simulation.method == "dopri5"           # the default
+    assert loads(BASE + "simulation: {method: dop853}\n").simulation.method == "dop853"
     assert [t.name for t in a.transitions] == ["stop", "turn->drive#1", "turn->drive#2"]
     # resets in state order, then register order
     assert [var for var, _ in a.transitions[0].reset] == ["y", "n"]
@@ -318,6 +320,10 @@ BAD = [
     ("simulation integer", BASE + "simulation: {max_jumps: 2.5}\n", 15, ["integer"]),
     ("simulation unknown key", BASE + "simulation: {horizn: 5}\n", 15,
      ["did you mean 'horizon'"]),
+    ("simulation unknown method", BASE + "simulation: {method: dop835}\n", 15,
+     ["simulation.method='dop835'", "did you mean 'dop853'", "dopri5, dop853"]),
+    ("simulation method not a string", BASE + "simulation: {method: 5}\n", 15,
+     ["simulation.method must be a string"]),
     ("plot xy not state", BASE + "plot: {xy: [h, w]}\n", 15, ["'w'"]),
     ("two documents", BASE + "---\nname: other\n", 15, ["YAML syntax error"]),
 ]

@@ -5,12 +5,23 @@ from __future__ import annotations
 import math
 import os
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
 from hybrid import Status, compile_automaton, loads, simulate
+from hybrid.tableaus import METHODS
+
+#: Every closed-form test runs with each Runge-Kutta pair.
+each_method = pytest.mark.parametrize("method", sorted(METHODS))
+
+
+def run(text: str, method: str, **kw):
+    """Simulate the automaton of ``text`` with ``simulation.method`` = ``method``."""
+    a = loads(text)
+    return simulate(a, settings=replace(a.simulation, method=method), **kw)
 
 BALL = """
 name: ball
@@ -45,8 +56,9 @@ def ball_times(h0: float, g: float, e: float, count: int) -> np.ndarray:
     return np.array(times)
 
 
-def test_bouncing_ball_bounce_times_match_closed_form():
-    tr = simulate(loads(BALL)).trace(0)
+@each_method
+def test_bouncing_ball_bounce_times_match_closed_form(method):
+    tr = run(BALL, method).trace(0)
     exact = ball_times(10.0, 9.81, 0.8, 10)
     assert tr.n_jumps >= 10
     np.testing.assert_allclose(tr.jump_times[:10], exact, rtol=0, atol=1e-9)
@@ -78,12 +90,13 @@ simulation: {horizon: 7.99, max_jumps: 60}
 """
 
 
-def test_two_tank_switch_times_match_closed_form():
+@each_method
+def test_two_tank_switch_times_match_closed_form(method):
     # w = 3/4, v1 = v2 = 1/2, r = 0, x(0) = (1, 1): tank 2 drains first (t1 = 2, x1 =
     # 3/2), then tank 1 (3 s, x2 = 3/4), and from then on each level to drain is
     # half the previous one: t_k = 8 - 3 (1/2)^(k-2) for k >= 2, accumulating at the
     # Zeno time (x1 + x2)/(v1 + v2 - w) = 8.
-    tr = simulate(loads(TWO_TANK)).trace(0)
+    tr = run(TWO_TANK, method).trace(0)
     k = np.arange(1, tr.n_jumps + 1)
     expected = np.where(k == 1, 2.0, 8 - 3 * 0.5 ** (k - 2.0))
     assert tr.n_jumps >= 8
@@ -106,8 +119,9 @@ simulation: {horizon: 60}
 """
 
 
-def test_thermostat_hysteresis_switch_times():
-    tr = simulate(loads(THERMOSTAT)).trace(0)
+@each_method
+def test_thermostat_hysteresis_switch_times(method):
+    tr = run(THERMOSTAT, method).trace(0)
     a = 0.1
     t_off_first = math.log(25 / 18) / a
     t_on = math.log((30 - 18) / (30 - 22)) / a
@@ -302,8 +316,8 @@ simulation: {horizon: 4}
 
 @settings(max_examples=40, deadline=None)
 @given(x0=st.floats(-5, 5), v=st.floats(0.05, 5), c=st.floats(-5, 5),
-       up=st.booleans())
-def test_random_linear_guards_are_located_to_tolerance(x0, v, c, up):
+       up=st.booleans(), method=st.sampled_from(sorted(METHODS)))
+def test_random_linear_guards_are_located_to_tolerance(x0, v, c, up, method):
     velocity = v if up else -v
     op = ">=" if up else "<="
     text = f"""
@@ -318,7 +332,7 @@ transitions:
 initial: {{mode: a, state: {{x: x0}}}}
 simulation: {{horizon: 300}}
 """
-    tr = simulate(loads(text)).trace(0)
+    tr = run(text, method).trace(0)
     t_cross = (c - x0) / velocity
     if t_cross <= 0:
         # The condition already holds at the start (or x0 == c): fires at t = 0.
@@ -333,13 +347,14 @@ simulation: {{horizon: 300}}
 
 
 @settings(max_examples=15, deadline=None)
-@given(e=st.floats(0.3, 0.85), h0=st.floats(0.5, 20))
-def test_reset_never_retriggers_the_guard_it_came_through(e, h0):
+@given(e=st.floats(0.3, 0.85), h0=st.floats(0.5, 20),
+       method=st.sampled_from(sorted(METHODS)))
+def test_reset_never_retriggers_the_guard_it_came_through(e, h0, method):
     text = BALL.replace("e: 0.8", f"e: {e!r}").replace("h0: 10.0", f"h0: {h0!r}") \
                .replace("    provided: v < 0\n", "")
     t_zeno = ball_times(h0, 9.81, e, 1)[0] * (1 + 2 * e / (1 - e))
     text = text.replace("horizon: 12", f"horizon: {float(0.8 * t_zeno)!r}")
-    tr = simulate(loads(text)).trace(0)
+    tr = run(text, method).trace(0)
     # Without `provided`, a reset that re-triggered its own guard would loop at one
     # instant (zeno_instant); each bounce is a separate instant instead.
     assert tr.status is Status.HORIZON
@@ -349,9 +364,10 @@ def test_reset_never_retriggers_the_guard_it_came_through(e, h0):
 
 
 @settings(max_examples=int(os.environ.get("BATCH_EXAMPLES", 10)), deadline=None)
-@given(seed=st.integers(0, 2**31 - 1))
-def test_a_batch_of_n_equals_n_single_runs(seed):
-    c = compile_automaton(loads(THERMOSTAT))
+@given(seed=st.integers(0, 2**31 - 1), method=st.sampled_from(sorted(METHODS)))
+def test_a_batch_of_n_equals_n_single_runs(seed, method):
+    a = loads(THERMOSTAT)
+    c = compile_automaton(replace(a, simulation=replace(a.simulation, method=method)))
     rng = np.random.default_rng(seed)
     x0 = rng.uniform(10, 28, size=(5, 1))
     params = {"a": rng.uniform(0.05, 0.3, size=5)}

@@ -78,6 +78,11 @@ RATE_FRACTIONS = (0.9, 0.5, 0.25)
 BOX_MARGIN = 0.05
 #: Tolerance of "observed time exceeds the bound" [s] (event location, rounding).
 TIME_TOL = 1e-7
+#: An observed time above its bound is re-simulated with these settings before it is
+#: reported (the file's tolerances can leave a few microseconds of global error on a
+#: bound that is exact): Dormand-Prince 8(5,3) at rtol 1e-12.
+RECHECK_SETTINGS = {"method": "dop853", "rtol": 1e-12, "atol": 1e-14,
+                    "event_tol": 1e-12}
 
 
 # ------------------------------------------------------------------ options
@@ -239,16 +244,18 @@ _CONSUMER_CACHE: dict[str, tuple] = {}
 _SINK = "__target_reached"
 
 
-def _isolated(a: HybridAutomaton, mode: str, guard: Guard, horizon: float
-              ) -> HybridAutomaton:
-    """The automaton with only ``mode`` and a transition into a sink at the target."""
+def _isolated(a: HybridAutomaton, mode: str, guard: Guard, horizon: float,
+              settings: Mapping[str, Any] | None = None) -> HybridAutomaton:
+    """The automaton with only ``mode`` and a transition into a sink at the target
+    (simulation ``settings`` replacing the file's)."""
     q = a.mode(mode)
     sink = Mode(name=_SINK, flow=tuple(sympy.S.Zero for _ in a.state))
     reach = Transition(name="target", source=mode, target=_SINK, guard=guard)
     return replace(a, modes=(q, sink), transitions=(reach,),
                    initial=replace(a.initial, mode=mode), scenario=Scenario(),
                    checks=MappingProxyType({}),
-                   simulation=replace(a.simulation, horizon=horizon, max_jumps=1))
+                   simulation=replace(a.simulation, horizon=horizon, max_jumps=1,
+                                      **(settings or {})))
 
 
 @dataclass(frozen=True)
@@ -262,16 +269,18 @@ class Observation:
 
 
 def observe_times(a: HybridAutomaton, entries: Sequence[Entry], options: ConvergenceOptions,
-                  chunk: int = 1000) -> list[Observation]:
+                  chunk: int = 1000, settings: Mapping[str, Any] | None = None
+                  ) -> list[Observation]:
     """Re-simulate every entry with the mode held until the target holds.
 
-    Returns one Observation per entry (time None when the target was not reached
-    within ``options.horizon``, with the status the run ended with).
+    ``settings`` (e.g. :data:`RECHECK_SETTINGS`) replace the file's simulation
+    settings.  Returns one Observation per entry (time None when the target was not
+    reached within ``options.horizon``, with the status the run ended with).
     """
     if not entries:
         return []
     guard = _target_guard(a, options.target)
-    iso = compile_automaton(_isolated(a, options.mode, guard, options.horizon))
+    iso = compile_automaton(_isolated(a, options.mode, guard, options.horizon, settings))
     out: list[Observation] = []
     names = a.parameter_names
     for s in range(0, len(entries), chunk):
@@ -999,12 +1008,22 @@ def summarize(a: HybridAutomaton, records: Sequence[EntryRecord],
     # Verdict.
     worst = None
     violations = []
+    above: list[int] = []
     if bounds is not None:
-        for e, o, b in zip(entries, obs, bounds):
+        above = [i for i, (o, b) in enumerate(zip(obs, bounds))
+                 if math.isfinite(b) and o.time is not None and o.time > b + TIME_TOL]
+        recheck = dict(zip(above, observe_times(a, [entries[i] for i in above], options,
+                                                settings=RECHECK_SETTINGS)))
+        recheck_how = ", ".join(f"{k} {v}" for k, v in RECHECK_SETTINGS.items())
+        for i, (e, o, b) in enumerate(zip(entries, obs, bounds)):
             if not math.isfinite(b):
                 continue
-            if o.time is not None and o.time > b + TIME_TOL:
-                violations.append((e, o.time, b, "observed time above the bound"))
+            if i in recheck:
+                if recheck[i].time is not None:
+                    times[i] = recheck[i].time
+                if recheck[i].time is None or times[i] > b + TIME_TOL:
+                    violations.append((e, times[i], b, "observed time above the bound "
+                                       f"(also when re-simulated with {recheck_how})"))
             elif o.time is None and options.horizon > b + TIME_TOL:
                 violations.append((e, options.horizon, b,
                                    f"not reached within the horizon ({o.status})"))
@@ -1034,8 +1053,15 @@ def summarize(a: HybridAutomaton, records: Sequence[EntryRecord],
         verdict = "pass"
     else:
         verdict = "unknown"
+    reached_t = [t for t in times if t is not None]
+    observed_max = max(reached_t) if reached_t else None
     text = _explain(options, entries, times, bound, kind, observed_max, in_situ,
                     gtg_info, rate_info, violations, unreached, verdict)
+    if above:
+        cleared = len(above) - sum(v[3].startswith("observed time above") for v in violations)
+        text += (f" {len(above)} observed time(s) above their bound with the file's "
+                 f"settings were re-simulated with {recheck_how}: {cleared} within it "
+                 "(integration error, not a counterexample).")
     return ConvergenceResult(
         verdict=verdict, mode=options.mode, target=options.target, bound=bound,
         bound_kind=kind, observed_max=observed_max, entries=len(entries),

@@ -208,6 +208,37 @@ def _first_violation(t: np.ndarray, V: np.ndarray, ids: np.ndarray, mode: str,
     return first, len(entries), len(t)
 
 
+def _suspects(V: np.ndarray, seg: np.ndarray, run: np.ndarray, starts: np.ndarray,
+              n: int, options: MLFOptions) -> np.ndarray:
+    """Runs (n,) bool that may hold a violation; the others certainly hold none.
+
+    V, seg, run : (k,) values, segment ids and run ids of the points, ordered by run,
+    segment, time; starts : (g,) first point of each segment.  A run is a suspect when
+    some V is not finite, when the increases of V inside one of its segments add up to
+    more than half the smallest tolerance rtol + atol (a rise above the running
+    minimum is at most that sum, up to rounding far below the factor 1/2), or when a
+    switch-in test fails.  Suspects get the exact test of :func:`_first_violation`.
+    """
+    flag = np.zeros(n, bool)
+    if not len(V):
+        return flag
+    flag[run[~np.isfinite(V)]] = True
+    with np.errstate(invalid="ignore"):
+        rise = np.maximum(np.diff(V), 0.0)
+    rise[seg[1:] != seg[:-1]] = 0.0
+    rise = np.where(np.isfinite(rise), rise, 0.0)
+    total = np.add.reduceat(np.r_[rise, 0.0], starts)
+    flag[run[starts[total > 0.5 * (options.rtol + options.atol)]]] = True
+    prev, cur = starts[:-1], starts[1:]
+    same = run[prev] == run[cur]
+    ref = np.maximum(V[prev], options.relax)
+    with np.errstate(invalid="ignore"):
+        bad = same & np.isfinite(V[cur]) & np.isfinite(V[prev]) & \
+            (V[cur] > ref + _tol(ref, options.rtol, options.atol))
+    flag[run[cur[bad]]] = True
+    return flag
+
+
 def check_batch(compiled: CompiledAutomaton, result: BatchResult, options: MLFOptions,
                 offset: int = 0) -> list[MLFRun]:
     """:func:`check_run` on every run of a batch at once (the same records).
@@ -238,9 +269,16 @@ def check_batch(compiled: CompiledAutomaton, result: BatchResult, options: MLFOp
         V = np.asarray(fn(t_q, X.T, RowsAt(tb.segment_registers, seg_q),
                           RowsAt(tb.parameters, point_run)), float)
         bounds = np.searchsorted(point_run, np.arange(n + 1))  # points are in run order
+        starts = np.flatnonzero(np.r_[True, seg_q[1:] != seg_q[:-1]]) if len(seg_q) \
+            else np.zeros(0, int)
+        entries = np.bincount(point_run[starts], minlength=n)
+        suspect = _suspects(V, seg_q, point_run, starts, n, options)
         for i in range(n):
             a, b = bounds[i], bounds[i + 1]
             if a == b:
+                continue
+            if not suspect[i]:
+                per_run[i].append((None, int(entries[i]), int(b - a)))
                 continue
             seed = None if result.seeds is None else result.seeds[i]
             per_run[i].append(_first_violation(t_q[a:b], V[a:b], seg_q[a:b], mode, seed,

@@ -180,6 +180,11 @@ initial:
 simulation:
   horizon: 40
   max_jumps: 1000
+  # Dormand-Prince 8(5,3) at rtol 1e-9: about 250 steps per 40 s run where
+  # dopri5 takes 1200 at the same tolerance (docs/FORMAT.md, simulation).
+  method: dop853
+  rtol: 1.0e-9
+  atol: 1.0e-12
 
 scenario:
   state:
