@@ -170,12 +170,19 @@ class sinc(sympy.sinc):
 
 
 def _wrap_numpy(a):
-    """Numeric :class:`wrap`: ``pi - mod(pi - a, 2*pi)``, never returning -pi.
+    """Numeric :class:`wrap`: ``a`` itself inside (-pi, pi), else
+    ``pi - mod(pi - a, 2*pi)``, never returning -pi.
 
-    (``np.mod`` rounds to ``2*pi`` for tiny negative arguments, which would give -pi.)
+    Angles already inside are returned exactly (the formula would round a small angle
+    to a multiple of ulp(pi)), which is also the cheap common case.  (``np.mod``
+    rounds to ``2*pi`` for tiny negative arguments, which would give -pi.)
     """
+    a = np.asarray(a, dtype=float)
+    inside = np.abs(a) < np.pi
+    if inside.all():
+        return a
     r = np.pi - np.mod(np.pi - a, 2 * np.pi)
-    return np.where(r > -np.pi, r, r + 2 * np.pi)
+    return np.where(inside, a, np.where(r > -np.pi, r, r + 2 * np.pi))
 
 
 def _sinc_numpy(a):

@@ -673,3 +673,21 @@ def test_bad_distributions(text, fragment, column):
         parse_distribution(text, NAMES)
     assert fragment in info.value.message
     assert info.value.column == column
+
+
+@settings(max_examples=300, deadline=None)
+@given(a=st.floats(-1e6, 1e6, allow_nan=False), pad=st.lists(
+    st.floats(-50, 50, allow_nan=False), max_size=4))
+def test_numeric_wrap_lands_in_the_half_open_interval_elementwise(a, pad):
+    from hybrid.expr import NUMPY_FUNCTIONS
+    wrap_np = NUMPY_FUNCTIONS["wrap"]
+    r = wrap_np(np.array([a]))[0]
+    assert -math.pi < r <= math.pi
+    # Congruent to a modulo 2 pi (to the rounding of a / 2 pi) ...
+    k = (a - r) / (2 * math.pi)
+    assert abs(k - round(k)) < 1e-9 * max(1.0, abs(k))
+    # ... exactly a when already inside, and the same value in any batch.
+    if -math.pi < a < math.pi:
+        assert r == a
+    assert wrap_np(np.array([a] + pad))[0] == r
+    assert wrap_np(np.array(-math.pi)) == math.pi

@@ -4,7 +4,9 @@ import json
 import math
 import os
 
+import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from hybrid import compile_automaton, load, loads, simulate, simulate_scenario
 from verify import cli
@@ -169,3 +171,36 @@ def test_batch_check_gives_the_records_of_the_per_trace_check(path, modes):
     assert batch == singles
     if "hard" in path:
         assert all(r.violation is not None for r in batch)
+
+
+@settings(max_examples=200, deadline=None)
+@given(data=st.data())
+def test_the_screen_never_clears_a_run_the_exact_test_fails(data):
+    # Runs the screen (verify.mlf._suspects) clears skip the exact per-run test, so a
+    # cleared run must have no violation: random values near the tolerances.
+    from verify.mlf import MLFOptions, _first_violation, _suspects
+    opts = MLFOptions(modes=("q",), relax=data.draw(st.sampled_from([0.0, 0.01])))
+    n = data.draw(st.integers(1, 4))
+    t, V, seg, run = [], [], [], []
+    g = 0
+    for i in range(n):
+        for _ in range(data.draw(st.integers(1, 3))):
+            k = data.draw(st.integers(1, 6))
+            base = data.draw(st.sampled_from([0.0, 1e-9, 0.5, 3.0]))
+            steps = data.draw(st.lists(st.sampled_from(
+                [-1e-3, -1e-9, 0.0, 4e-10, 6e-10, 1e-9, 2e-6, np.nan]), min_size=k,
+                max_size=k))
+            vals = base + np.cumsum(steps)
+            t += list(np.arange(k) + 10.0 * g)
+            V += list(vals)
+            seg += [g] * k
+            run += [i] * k
+            g += 1
+    t, V, seg, run = map(np.asarray, (t, V, seg, run))
+    starts = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]])
+    flag = _suspects(V, seg, run, starts, n, opts)
+    for i in range(n):
+        sel = run == i
+        found, _, _ = _first_violation(t[sel], V[sel], seg[sel], "q", None, i, opts)
+        if found is not None:
+            assert flag[i], (found, V[sel])
