@@ -64,11 +64,8 @@ def _weighted(W: np.ndarray, K: np.ndarray) -> np.ndarray:
     element still summed over s in stage order.
     """
     acc = None
-    for s in range(W.shape[0]):
-        w = W[s]
-        if not w.any():
-            continue
-        term = w[:, None, None] * K[s]
+    for s in np.flatnonzero(W.any(axis=1)):
+        term = W[s][:, None, None] * K[s]
         acc = term if acc is None else acc + term
     return acc
 

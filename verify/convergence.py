@@ -936,8 +936,6 @@ def summarize(a: HybridAutomaton, records: Sequence[EntryRecord],
     entries = [e for r in records for e in r.entries]
     obs = observe_times(a, entries, options)
     times = [o.time for o in obs]
-    reached_t = [t for t in times if t is not None]
-    observed_max = max(reached_t) if reached_t else None
     in_situ = {"reached_before_leaving": sum(e.reached is not None for e in entries),
                "left_first": sum(e.reached is None and e.left_by != Status.HORIZON.value
                                  for e in entries),

@@ -321,6 +321,19 @@ def _parse_coordinates(automaton, raw, path: str) -> tuple:
     return tuple(out)
 
 
+def _parse_choices(automaton: HybridAutomaton, raw: Any, key: str, allowed,
+                   expected, unknown) -> tuple:
+    """A name or a non-empty list of names from ``allowed``; errors at ``key`` say
+    ``expected(raw)`` (not a list) or ``unknown(name)``."""
+    items = [raw] if isinstance(raw, str) else raw
+    if not isinstance(items, (list, tuple)) or not items:
+        raise _err(automaton, key, expected(items))
+    for m in items:
+        if m not in allowed:
+            raise _err(automaton, key, unknown(m))
+    return tuple(items)
+
+
 def _per_mode(automaton: HybridAutomaton, raw: Any, key: str, shape: str,
               parse) -> tuple[tuple[str, Any], ...]:
     """A per-mode option ``{MODE: value}``: modes checked, each value parsed by
@@ -367,16 +380,10 @@ def lyapunov_options(automaton: HybridAutomaton) -> LyapunovOptions:
     pointnames = set(automaton.state) | znames
     boxnames = pointnames | set(automaton.registers) | {"t"}
     if "modes" in raw:
-        modes = raw["modes"]
-        if isinstance(modes, str):
-            modes = [modes]
-        if not isinstance(modes, (list, tuple)) or not modes:
-            raise _err(automaton, "modes", f"expected a list of mode names, got {modes!r}")
-        for m in modes:
-            if m not in automaton.mode_names:
-                raise _err(automaton, "modes", f"no mode named {m!r}"
-                           f"{_suggest(m, automaton.mode_names)}")
-        kw["modes"] = tuple(modes)
+        kw["modes"] = _parse_choices(
+            automaton, raw["modes"], "modes", automaton.mode_names,
+            lambda got: f"expected a list of mode names, got {got!r}",
+            lambda m: f"no mode named {m!r}{_suggest(m, automaton.mode_names)}")
     if "domain" in raw:
         kw["domain"] = _parse_box(automaton, raw["domain"], "domain", boxnames)
     if "domains" in raw:
@@ -394,15 +401,11 @@ def lyapunov_options(automaton: HybridAutomaton) -> LyapunovOptions:
     if "free" in raw:
         kw["free"] = _parse_names(automaton, raw["free"], "free", pointnames)
     if "methods" in raw:
-        ms = raw["methods"]
-        if isinstance(ms, str):
-            ms = [ms]
-        if not isinstance(ms, (list, tuple)) or not ms:
-            raise _err(automaton, "methods", f"expected a list of {list(METHODS)}")
-        for m in ms:
-            if m not in METHODS:
-                raise _err(automaton, "methods", f"unknown method {m!r}"
-                           f"{_suggest(m, METHODS)} (methods: {', '.join(METHODS)})")
+        ms = _parse_choices(
+            automaton, raw["methods"], "methods", METHODS,
+            lambda got: f"expected a list of {list(METHODS)}",
+            lambda m: f"unknown method {m!r}{_suggest(m, METHODS)} "
+                      f"(methods: {', '.join(METHODS)})")
         kw["methods"] = tuple(m for m in METHODS if m in ms)
     for key, choices in (("synthesize", SYNTHESIZE), ("switched", SWITCHED)):
         if key in raw:
