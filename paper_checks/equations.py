@@ -395,8 +395,8 @@ def check_tt_asymptotic(ctx=None):
         from verify.lyapunov import check_lyapunov
         a = load_robot("three_mode")
         res = check_lyapunov(dataclasses.replace(a, checks={"lyapunov": {
-            "modes": ["TT"], "domains": {"TT": {"x": [-5, 45], "y": [-2, 2],
-                                                "theta": [-3, 3]}}}}))[0]
+            "modes": ["TT"], "free": ["x"],
+            "domains": {"TT": {"x": [-5, 45], "y": [-2, 2], "theta": [-3, 3]}}}}))[0]
         found += (f"; verify.lyapunov on three_mode.yaml TT: {res.verdict}, "
                   f"{res.property.replace('_', ' ')} ({res.method}), V-dot = {res.vdot}, "
                   f"LaSalle {res.lasalle}")
@@ -711,8 +711,8 @@ def check_typo_eq4(ctx=None):
         from verify.lyapunov import check_lyapunov
         a = load_robot("three_mode")
         res = check_lyapunov(dataclasses.replace(a, checks={"lyapunov": {
-            "modes": ["GO"], "domains": {"GO": {"x": [12, 12.5], "y": [-0.05, 0.05],
-                                                "theta": [-3, 3]}}}}))[0]
+            "modes": ["GO"], "free": ["x", "y"],
+            "domains": {"GO": {"x": [12, 12.5], "y": [-0.05, 0.05], "theta": [-3, 3]}}}}))[0]
         found += f"; verify.lyapunov GO: {res.verdict}, {res.property}, V-dot = {res.vdot}"
     except ImportError:  # pragma: no cover
         pass

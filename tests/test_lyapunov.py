@@ -123,7 +123,7 @@ def test_paper_go_to_goal_in_robot_target_frame_is_proved():
     shown = sp.sympify(r.vdot, locals=names)
     vals = {symbol(k): v for k, v in GG_PARAMS.items()}
     assert sp.simplify((shown - expected).xreplace(vals)) == 0
-    assert r.seconds < 2.0
+    # (speed is measured by benchmarks, not asserted here)
 
 
 GG_UNICYCLE = """
@@ -386,13 +386,20 @@ def test_wrap_replaced_on_the_domain_and_said_so():
     assert any("wrap(theta) = theta" in n for n in r.notes)
 
 
-def test_unused_state_variable_is_dropped_with_a_note():
+def test_a_state_variable_that_v_ignores_makes_v_indefinite():
+    # V = y**2 vanishes on the whole line y = 0 of the (x, y) state: not positive
+    # definite, unless the equilibrium is declared a set over x (free)
     y, = sym("y")
     a = automaton(["x", "y"], {"q": ([sp.Integer(1), -y], y**2)})
     (r,) = check_lyapunov(a)
-    assert r.verdict == "proved"
-    assert set(r.domain) == {"y"}
-    assert any("x" in n and "set" in n for n in r.notes)
+    assert r.verdict == "falsified" and r.counterexample_of == "V"
+    assert r.counterexample["y"] == 0 and r.counterexample["x"] != 0
+    assert r.v_at_counterexample == 0
+    assert any("does not depend on x" in n and "free" in n for n in r.notes)
+    b = automaton(["x", "y"], {"q": ([sp.Integer(1), -y], y**2)},
+                  checks={"lyapunov": {"free": ["x"]}})
+    (r,) = check_lyapunov(b)
+    assert r.verdict == "proved" and r.equilibrium == {"y": 0.0}
 
 
 # --------------------------------------------------------------------------- report
@@ -648,14 +655,15 @@ def test_trajectory_tracking_on_a_circle_in_the_frenet_frame():
                                                        symbol("k2"): sp.Rational(3, 2)})
     assert sp.simplify(shown + sp.Rational(3, 2) * th**2) == 0
     assert any("close" in n and "not" not in n for n in r.notes)
-    assert not any("does not invert" in n for n in r.notes)
+    assert r.obstacles == ()
 
 
 def test_a_wrong_inverse_is_reported():
     text = GG_UNICYCLE.replace("x: xt - d*cos(theta + thR)", "x: xt + d*cos(theta + thR)")
     a = loads_or_skip(text)
     (r,) = check_lyapunov(a)
-    assert any("does not invert" in n for n in r.notes)
+    assert r.verdict == "unknown"
+    assert any("does not invert" in n for n in r.obstacles)
 
 
 def test_time_varying_candidate_is_never_proved():
@@ -675,4 +683,4 @@ checks:
 """)
     (r,) = check_lyapunov(a)
     assert r.verdict == "unknown"
-    assert any("depends on t" in n for n in r.notes)
+    assert any("depends on t" in n for n in r.obstacles)

@@ -45,6 +45,7 @@ from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from typing import Any, Mapping, Sequence
 
+import mpmath
 import numpy as np
 import sympy
 
@@ -67,12 +68,16 @@ DEFAULT_SAMPLES = 2000
 LOCAL_SEARCHES = 6
 #: States sampled to check an error-coordinate inverse.
 INVERSE_SAMPLES = 16
+#: Largest psi(phi(x)) - x (nodes) handed to sympy's simplify.
+INVERSE_SIMPLIFY_MAX_OPS = 300
 #: Steps of the local pattern search from each of those samples.
 LOCAL_ITERATIONS = 60
+#: Digits of the mpmath precision ladder that makes a value's sign certain.
+CERTAIN_DPS = (30, 60, 120, 240, 480, 960, 1920)
+#: Relative agreement of two consecutive precisions for a value to be certain.
+CERTAIN_RTOL = 1e-12
 #: Digits of the mpmath re-evaluation of a counterexample.
 CONFIRM_DPS = 50
-#: A re-evaluated violation must exceed this (absolute) to count.
-CONFIRM_THRESHOLD = 1e-30
 #: Boxes evaluated per vectorised branch-and-bound step.
 BATCH = 2048
 #: Relative sizes tried for the box around the equilibrium closed by the Hessian.
@@ -93,6 +98,15 @@ DISPLAY_MAX_OPS = 400
 EXPAND_MAX_OPS = 1500
 #: Longest V-dot shown in the one-line summary (the JSON has it whole).
 SUMMARY_VDOT_CHARS = 120
+#: Largest parameter expression (nodes) kept exact (larger ones: their float's decimal).
+EXACT_PARAMETER_MAX_OPS = 40
+#: Largest V or flow component (nodes as a tree, lets expanded) the analyzer takes on.
+MAX_TREE_NODES = 20_000
+#: Largest polynomial degree of V or a flow component the analyzer takes on.
+MAX_DEGREE = 400
+#: Relative margin (in half-turns) by which a wrap argument must stay off its jumps
+#: for wrap to count as smooth on a box.
+WRAP_MARGIN = 1e-9
 #: The methods, in the order they are tried.
 METHODS = ("sign", "quadratic", "falsify", "sos", "interval")
 SYNTHESIZE = ("off", "auto", "quadratic", "sos")
@@ -137,6 +151,7 @@ class LyapunovOptions:
     equilibrium: tuple[tuple[str, sympy.Expr], ...] = ()
     equilibria: tuple[tuple[str, tuple[tuple[str, sympy.Expr], ...]], ...] = ()
     free: tuple[str, ...] = ()
+    frees: tuple[tuple[str, tuple[str, ...]], ...] = ()
     coordinates: tuple[tuple[str, CoordinateSpec], ...] = ()
     methods: tuple[str, ...] = METHODS
     synthesize: str = "off"
@@ -168,7 +183,8 @@ class LyapunovOptions:
 
     def free_for(self, mode: str) -> set[str]:
         spec = self.coordinates_for(mode)
-        return set(self.free) | (set(spec.free) if spec is not None else set())
+        return set(self.free) | set(dict(self.frees).get(mode, ())) | \
+            (set(spec.free) if spec is not None else set())
 
 
 def _err(automaton: HybridAutomaton, path: str, message: str) -> ModelError:
@@ -398,7 +414,11 @@ def lyapunov_options(automaton: HybridAutomaton) -> LyapunovOptions:
                                      "{NAME: value}",
                                      lambda pt, key: _parse_point(automaton, pt, key,
                                                                   pointnames))
-    if "free" in raw:
+    if "free" in raw and isinstance(raw["free"], Mapping):
+        kw["frees"] = _per_mode(automaton, raw["free"], "free", "[NAME, ...]",
+                                lambda names, key: _parse_names(automaton, names, key,
+                                                                pointnames))
+    elif "free" in raw:
         kw["free"] = _parse_names(automaton, raw["free"], "free", pointnames)
     if "methods" in raw:
         ms = _parse_choices(
@@ -469,6 +489,9 @@ class LyapunovResult:
     domain: dict[str, list[float]] = field(default_factory=dict)
     equilibrium: dict[str, float] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    #: Why the verdict cannot be "proved" whatever the provers found (a degenerate
+    #: domain, an unverified change of coordinates, a time-varying V), in words.
+    obstacles: tuple[str, ...] = ()
 
     def to_dict(self) -> dict:
         """JSON-serialisable fields (DESIGN.md's lyapunov check plus extras)."""
@@ -484,6 +507,7 @@ class LyapunovResult:
             "tried": list(self.tried), "seconds": round(self.seconds, 4),
             "coordinates": self.coordinates, "domain": self.domain,
             "equilibrium": self.equilibrium, "notes": list(self.notes),
+            "obstacles": list(self.obstacles),
         })
 
     def summary(self) -> str:
@@ -512,7 +536,9 @@ class LyapunovResult:
             head += f"; LaSalle {self.lasalle.split(':')[0]}"
         if self.positive_definite != "proved" and self.verdict != "falsified":
             head += f"; V positive definite: {self.positive_definite}"
-        if self.verdict == "unknown" and self.tried:
+        if self.obstacles:
+            head += "; " + "; ".join(self.obstacles)
+        if self.verdict == "unknown" and self.tried and not self.obstacles:
             last = self.tried[-1]
             head += f"; last tried: {last[:100]}{'...' if len(last) > 100 else ''}"
         return head + f" [{self.seconds:.2f} s]"
@@ -585,6 +611,12 @@ class ModeProblem:
     coordinates: str | None = None
     closes: bool = True
     defaulted: tuple[str, ...] = ()
+    #: Why no proof may count whatever the provers find (a degenerate box, an inverse
+    #: not shown to invert the error coordinates), each in words; () when none.
+    obstacles: tuple[str, ...] = ()
+    #: False when error coordinates are not shown to be a change of coordinates: then
+    #: neither a proof nor a counterexample in them counts.
+    coordinates_valid: bool = True
 
     @property
     def lo(self) -> np.ndarray:
@@ -615,12 +647,26 @@ def _rationalize(expr: sympy.Basic) -> sympy.Basic:
     return expr.xreplace({f: _exact(float(f)) for f in floats})
 
 
+def exact_parameters(automaton: HybridAutomaton) -> dict[sympy.Symbol, sympy.Expr]:
+    """Each parameter's exact value: its expression with earlier parameters resolved
+    (``pi/4`` stays pi/4, decimals become the rationals they were written as); the
+    decimal of its float value when the expression is large or not a real number."""
+    done: dict[sympy.Symbol, sympy.Expr] = {}
+    for (name, expr), value in zip(automaton.parameters, automaton.parameter_values):
+        try:
+            e = _rationalize(expr.xreplace(done))
+            exact = e.is_number and e.is_real and _ops(e) <= EXACT_PARAMETER_MAX_OPS \
+                and not e.has(sympy.zoo, sympy.nan, sympy.oo)
+        except (TypeError, ValueError):
+            exact = False
+        done[symbol(name)] = e if exact else _exact(value)
+    return done
+
+
 def _substitute_values(automaton: HybridAutomaton, expr: sympy.Basic | None):
     if expr is None:
         return None
-    vals = {symbol(n): _exact(v) for n, v in zip(automaton.parameter_names,
-                                                 automaton.parameter_values)}
-    return _rationalize(expr.xreplace(vals))
+    return _rationalize(expr.xreplace(exact_parameters(automaton)))
 
 
 def lie_derivative(v: sympy.Expr, rates: Mapping[sympy.Symbol, sympy.Expr]) -> sympy.Expr:
@@ -730,6 +776,62 @@ def _cond_state(cond, consts, box):
 def _ops(e: sympy.Basic) -> int:
     """Size of an expression: its number of nodes (cheaper than count_ops)."""
     return sum(1 for _ in sympy.preorder_traversal(e))
+
+
+def _dag(e: sympy.Basic) -> list[tuple[sympy.Basic, tuple]]:
+    """The distinct sub-expressions of ``e`` with their arguments, children first."""
+    kids: dict[sympy.Basic, tuple] = {}
+    order = []
+    stack = [(e, False)]
+    while stack:
+        x, expanded = stack.pop()
+        if expanded:
+            order.append((x, kids[x]))
+            continue
+        if x in kids:
+            continue
+        kids[x] = tuple(x.args)
+        stack.append((x, True))
+        stack.extend((a, False) for a in kids[x] if a not in kids)
+    return order
+
+
+def tree_size(e: sympy.Basic, limit: int | None = None) -> int:
+    """Number of nodes of ``e`` as a tree, counted on its DAG (linear time, so a chain of
+    lets that doubles the tree at each step is measured without being walked).  Stops
+    counting past ``limit``."""
+    cap = limit if limit is not None else math.inf
+    memo: dict[sympy.Basic, float] = {}
+    for x, args in _dag(e):
+        if x not in memo:
+            memo[x] = min(cap + 1, 1 + sum(memo[a] for a in args))
+    return int(memo[e])
+
+
+def polynomial_degree_bound(e: sympy.Basic) -> float:
+    """An upper bound of the total polynomial degree of ``e`` in its symbols, computed on
+    the DAG: what expanding it could produce (functions and non-integer powers count
+    as their arguments' degree)."""
+    memo: dict[sympy.Basic, float] = {}
+    for x, args in _dag(e):
+        if x in memo:
+            continue
+        degs = [memo[a] for a in args]
+        if x.is_Symbol:
+            d = 1.0
+        elif x.is_number or not degs:
+            d = 0.0
+        elif x.is_Mul:
+            d = sum(degs)
+        elif x.is_Pow:
+            if x.exp.is_Integer:
+                d = degs[0] * abs(int(x.exp)) if degs[0] > 0 else 0.0
+            else:           # not expanded by sympy: counts as its base
+                d = degs[0]
+        else:
+            d = max(degs)
+        memo[x] = d
+    return memo[e]
 
 
 def _sinc_args(e: sympy.Basic) -> set:
@@ -873,13 +975,12 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
     mode = automaton.mode(mode_name)
     spec = options.coordinates_for(mode_name)
     notes: list[str] = []
+    obstacles: list[str] = []
     box_names = options.domain_for(mode_name)
     eq_names = options.equilibrium_for(mode_name)
     free_names = options.free_for(mode_name)
 
-    consts: dict[sympy.Symbol, sympy.Expr] = {
-        symbol(n): _exact(v) for n, v in zip(automaton.parameter_names,
-                                             automaton.parameter_values)}
+    consts: dict[sympy.Symbol, sympy.Expr] = exact_parameters(automaton)
     wvars: list[sympy.Symbol] = []
     for r, default in zip(automaton.registers, automaton.register_defaults):
         if r in box_names:
@@ -891,22 +992,25 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
         else:
             consts[symbol(r)] = _exact(default)
 
-    def prep(e):
-        return iv.normalize_functions(automaton.expand(e))
+    def prep(e, what="an expression"):
+        x = automaton.expand(e)
+        _check_size(x, what)
+        return iv.normalize_functions(x)
 
-    flow = [prep(e) for e in mode.flow]
+    flow = [prep(e, f"the flow of {x}") for x, e in zip(automaton.state, mode.flow)]
     state = [symbol(x) for x in automaton.state]
     if candidate is not None:
-        v = prep(candidate)
+        v = prep(candidate, "V")
     elif spec is not None and spec.lyapunov is not None:
         v = None
     elif mode.lyapunov is not None:
-        v = prep(mode.lyapunov)
+        v = prep(mode.lyapunov, "V")
     else:
         raise ValueError(f"mode {mode_name} has no lyapunov candidate")
 
     coordinates = None
     closes = True
+    coordinates_valid = True
     if spec is not None:
         z = [symbol(n) for n, _ in spec.error]
         phi = [prep(e) for _, e in spec.error]
@@ -950,7 +1054,10 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
         base_vars = z + kept
         if kept:
             closes = False
-        _check_inverse(automaton, spec, phi, z, inv, state, consts, box_names, notes)
+        issue = _check_inverse(phi, z, inv, flow, state, consts, box_names)
+        if issue:
+            obstacles.append(issue)
+            coordinates_valid = False
     else:
         rates = dict(zip(state, flow))
         base_vars = list(state)
@@ -980,7 +1087,9 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
                              f"{c + DEFAULT_HALF_WIDTH:g}]")
 
     # ----- resolve non-smooth functions on the box, then V-dot
-    deadline = time.perf_counter() + 2.0
+    # no clock here: the simplifications are bounded by size limits, so that V-dot's
+    # form (and the verdict) does not depend on the machine's load
+    deadline = None
     v = _resolve_on_box(v, consts, box, notes)
     rates = {x: _resolve_on_box(r, consts, box, notes) for x, r in rates.items()}
     v_num = _rationalize(v.xreplace(consts))
@@ -1012,15 +1121,23 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
         vdot_sym_s = vdot_num
 
     used = v_num.free_symbols | vdot_num.free_symbols
-    variables = tuple(x for x in all_vars if x in used)
+    # definiteness is over every equilibrium variable, also those V or V-dot ignore
+    variables = tuple(x for x in all_vars if x in used or x in x_star)
     leftover = (used - set(variables)) - {T}
     if leftover:
         raise ValueError("V or V-dot depends on " + ", ".join(sorted(map(str, leftover)))
                          + " which has no value or domain")
-    dropped = [str(x) for x in all_vars if x not in used and x != T and x in x_star]
-    if dropped:
-        notes.append("not in V or V-dot (the equilibrium is a set over them): "
-                     + ", ".join(dropped))
+    ignored = [str(x) for x in variables if x in x_star and not v_num.has(x)
+               and box[x][0] < box[x][1]]
+    if ignored:
+        notes.append("V does not depend on " + ", ".join(ignored) + ", so it is not "
+                     "positive definite in the state; list them in `free` to study the "
+                     "set where the other variables are at the equilibrium")
+    flat = [x for x in variables if x in x_star and box[x][0] == box[x][1]]
+    if flat:
+        obstacles.append("degenerate domain: " + ", ".join(
+            f"{x} in [{box[x][0]:g}, {box[x][1]:g}]" for x in flat)
+            + " is not a neighbourhood of the equilibrium, so no stability follows")
     if spec is not None:
         if closes:
             notes.append("the error dynamics close: no original state variable is left")
@@ -1048,43 +1165,134 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
                                 else x_star[x]) for x in eq_vars},
         box={x: box[x] for x in variables}, v=v_num, vdot=vdot_num,
         vdot_display=str(display), v_display=str(v), rates=rates_num, notes=notes,
-        coordinates=coordinates, closes=closes, defaulted=defaulted_used)
+        coordinates=coordinates, closes=closes, defaulted=defaulted_used,
+        obstacles=tuple(obstacles), coordinates_valid=coordinates_valid)
 
 
-def _check_inverse(automaton, spec, phi, z, inv, state, consts, box_names, notes):
-    """Numerically check psi(phi(x)) = x (modulo 2 pi) at a few states of the box: a
-    guard against a wrong inverse (it never decides a verdict)."""
-    if not inv:
-        return
-    rng = np.random.default_rng(0)
-    n = INVERSE_SAMPLES
-    values: dict[sympy.Symbol, np.ndarray] = {}
-    others = set().union(*[p.free_symbols for p in phi],
-                         *[e.free_symbols for e in inv.values()]) - set(consts) - set(z)
-    for x in sorted(others | set(state), key=str):
-        lo, hi = box_names.get(str(x), (-DEFAULT_HALF_WIDTH, DEFAULT_HALF_WIDTH))
-        values[x] = rng.uniform(lo, hi, n)
+def _check_size(e: sympy.Basic, what: str) -> None:
+    """ValueError when ``e`` is beyond what the symbolic steps can take in bounded time
+    and memory (:data:`MAX_TREE_NODES`, :data:`MAX_DEGREE`)."""
+    n = tree_size(e, MAX_TREE_NODES)
+    if n > MAX_TREE_NODES:
+        raise ValueError(f"{what} is too large for the analyzer: more than "
+                         f"{MAX_TREE_NODES} nodes with the lets expanded")
+    deg = polynomial_degree_bound(e)
+    if deg > MAX_DEGREE:
+        shown = "unbounded" if math.isinf(deg) else f"up to {deg:.3g}"
+        raise ValueError(f"{what} has polynomial degree {shown}, more than the "
+                         f"analyzer's limit {MAX_DEGREE}")
+
+
+def _unwrap_in_trig(e: sympy.Basic) -> sympy.Basic:
+    """sin/cos(k wrap(a) + b) -> sin/cos(k a + b) for integer k (exact: the
+    difference of the arguments is a multiple of 2 pi)."""
+    def fix(node):
+        arg = node.args[0]
+        for w in sorted((a for a in arg.atoms(sympy.Function) if iv.is_wrap(a)),
+                        key=sympy.default_sort_key):
+            k = sympy.expand(arg).coeff(w)
+            if k.is_integer and not sympy.expand(arg - k * w).has(w):
+                arg = arg.xreplace({w: w.args[0]})
+        return node.func(arg)
+    return e.replace(lambda n: isinstance(n, (sympy.sin, sympy.cos)), fix)
+
+
+def _unwrap_integer_wraps(d: sympy.Expr) -> sympy.Expr:
+    """``d`` with every wrap(a) replaced by a, when d is linear in them with integer
+    coefficients (so the two differ by a multiple of 2 pi); else ``d`` unchanged."""
+    wraps = sorted((a for a in d.atoms(sympy.Function) if iv.is_wrap(a)),
+                   key=sympy.default_sort_key)
+    if not wraps:
+        return d
+    e = sympy.expand(d)
+    for w in wraps:
+        k = e.coeff(w)
+        if not k.is_integer or sympy.expand(e - k * w).has(w):
+            return d
+    return e.xreplace({w: w.args[0] for w in wraps})
+
+
+def _identically_zero(d: sympy.Expr) -> bool:
+    """Whether ``d`` simplifies to 0 (a proof; False means not shown)."""
+    d = _unwrap_in_trig(d)
+    if d == 0:
+        return True
     try:
-        for zi, p in zip(z, phi):
-            e = _rationalize(p.xreplace(consts))
-            vs = sorted(e.free_symbols, key=str)
-            values[zi] = iv.compile_program(e, vs).numeric(
-                np.array([values[v] for v in vs]).T if vs else np.zeros((n, 0)))
-        worst = 0.0
-        for x, e in inv.items():
-            e = _rationalize(e.xreplace(consts))
-            vs = sorted(e.free_symbols, key=str)
-            got = iv.compile_program(e, vs).numeric(
-                np.array([values[v] for v in vs]).T if vs else np.zeros((n, 0)))
-            diff = np.abs(got - values[x])
-            diff = np.minimum(diff, np.abs(np.mod(diff + np.pi, 2 * np.pi) - np.pi))
-            if np.any(np.isfinite(diff)):
-                worst = max(worst, float(np.nanmax(diff)))
-    except (iv.UnsupportedExpression, KeyError, ValueError):
-        return
-    if worst > 1e-6:
-        notes.append(f"the inverse does not invert the error coordinates: "
-                     f"|psi(phi(x)) - x| = {worst:.3g} at a sample state")
+        if _simplify(d, thorough=True) == 0:
+            return True
+        d2 = sympy.expand_trig(d)
+        return _ops(d2) <= INVERSE_SIMPLIFY_MAX_OPS and sympy.simplify(d2) == 0
+    except (TypeError, ValueError, RecursionError, sympy.PolynomialError):
+        return False
+
+
+def _periodic(exprs: Sequence[sympy.Expr], x: sympy.Symbol) -> bool:
+    """Whether every expression is shown to be 2 pi-periodic in ``x``: shifting x by
+    2 pi leaves it unchanged, where wrap(a) with a of integer slope in x is unchanged
+    by the shift."""
+    def shifted(e):
+        keep = {}
+        for w in e.atoms(sympy.Function):
+            if iv.is_wrap(w):
+                k = sympy.expand(w.args[0]).coeff(x)
+                if k.is_integer and not sympy.expand(w.args[0] - k * x).has(x):
+                    keep[w] = sympy.Dummy("w")
+        back = {d: w for w, d in keep.items()}
+        return e.xreplace(keep).xreplace({x: x + 2 * sympy.pi}).xreplace(back)
+    return all(_identically_zero(shifted(e) - e) for e in exprs if e.has(x))
+
+
+def _check_inverse(phi, z, inv, flow, state, consts, box_names) -> str | None:
+    """Why the declared inverse is not shown to invert the error coordinates, or None.
+
+    Shown means psi(phi(x)) - x simplifies to 0 for every state variable with an
+    inverse, or to a multiple of 2 pi for an angle: a variable in which the flow and the
+    error coordinates are 2 pi-periodic.  When it is not shown, sample states look for a
+    place where the inverse is certainly wrong, to say so."""
+    if not inv:
+        return None
+    back = dict(zip(z, phi))
+    wrong = []
+    for x, e in inv.items():
+        d = _rationalize((e.xreplace(back) - x).xreplace(consts))
+        if _identically_zero(d):
+            continue
+        shift = _rationalize(_unwrap_integer_wraps(_unwrap_in_trig(d)))
+        try:
+            shift = _simplify(shift, thorough=True)
+        except (TypeError, ValueError):
+            pass
+        if shift.is_number and x in state:
+            k = shift / (2 * sympy.pi)
+            periodic_in = [f.xreplace(consts) for f in flow] + \
+                [p.xreplace(consts) for p in phi]
+            if sympy.nsimplify(k).is_integer and _periodic(periodic_in, x):
+                continue
+        wrong.append((x, d))
+    if not wrong:
+        return None
+    names = ", ".join(str(x) for x, _ in wrong)
+    rng = np.random.default_rng(0)
+    for x, d in wrong:
+        vs = sorted(d.free_symbols, key=str)
+        try:
+            prog = iv.compile_program(d, vs)
+        except iv.UnsupportedExpression:
+            continue
+        for _ in range(INVERSE_SAMPLES):
+            pt = [float(rng.uniform(*box_names.get(str(v), (-DEFAULT_HALF_WIDTH,
+                                                            DEFAULT_HALF_WIDTH))))
+                  for v in vs]
+            val = certain_value(prog, pt)
+            if val is not None and val != 0:
+                where = ", ".join(f"{v} = {p:.4g}" for v, p in zip(vs, pt)) or \
+                    "every state"
+                return (f"the inverse does not invert the error coordinates: "
+                        f"psi(phi(x)) - {x} = {float(val):.4g} at {where}; nothing "
+                        "proved or refuted in these coordinates counts")
+    return (f"the inverse of {names} was not shown to invert the error coordinates "
+            "(psi(phi(x)) - x did not simplify to 0, or to a multiple of 2 pi for an "
+            "angle); nothing proved or refuted in these coordinates counts")
 
 
 # =========================================================================== analysis
@@ -1134,6 +1342,46 @@ def evaluate_exact(expr: sympy.Expr, variables: Sequence[sympy.Symbol], point: S
     return prog.mp(point, dps)
 
 
+def certain_value(prog: iv.Program, point: Sequence[float]):
+    """The value of ``prog`` at ``point`` (floats taken exactly) when its sign is
+    certain, else None.
+
+    Certain means: the outward-rounded float enclosure at the point excludes 0, or
+    mpmath at a precision ladder (:data:`CERTAIN_DPS`) gives two consecutive values of
+    one sign agreeing to :data:`CERTAIN_RTOL` (so that catastrophic cancellation, as in
+    wrap(10**300 x) at 50 digits, is never taken for a value).  Exact zeros come back as
+    0 only when two precisions both give exactly 0.
+
+    Returns
+    -------
+    mpmath.mpf or None
+    """
+    x = [float(t) for t in point]
+    pt = np.array([x])
+    with np.errstate(all="ignore"):
+        try:
+            lo, hi = prog.interval(pt, pt)
+            lo, hi = float(lo[0]), float(hi[0])
+        except (iv.UnsupportedExpression, TypeError, ValueError):
+            lo, hi = -math.inf, math.inf
+    prev = None
+    for dps in CERTAIN_DPS:
+        val = prog.mp(x, dps)
+        if val is None or not mpmath.isfinite(val):
+            prev = None
+            continue
+        if (lo > 0 or hi < 0) and lo <= val <= hi:
+            return val
+        if prev is not None:
+            if val == 0 and prev == 0:
+                return val
+            if val != 0 and prev != 0 and (val > 0) == (prev > 0) and \
+                    abs(val - prev) <= CERTAIN_RTOL * abs(val):
+                return val
+        prev = val
+    return None
+
+
 def _point_dict(problem: ModeProblem, x) -> dict[str, float]:
     return {str(v): float(val) for v, val in zip(problem.variables, x)}
 
@@ -1145,10 +1393,13 @@ def _confirm(problem: ModeProblem, g: sympy.Expr, x, definite: bool):
     lo, hi = problem.lo, problem.hi
     if any(not (l <= t <= h) for t, l, h in zip(x, lo, hi)):
         return None, None
-    val = evaluate_exact(g, problem.variables, x)
+    try:
+        val = certain_value(iv.compile_program(g, problem.variables), x)
+    except iv.UnsupportedExpression:
+        return None, None
     if val is None:
         return None, None
-    if val > CONFIRM_THRESHOLD:
+    if val > 0:
         return "semi", float(val)
     if definite and val >= 0 and _away(problem, x):
         exact = _exact_value(g, problem, x)
@@ -1160,7 +1411,8 @@ def _confirm(problem: ModeProblem, g: sympy.Expr, x, definite: bool):
 def _exact_value(g, problem, x):
     """The exact value at a point (floats taken exactly) if it is a rational number or
     sympy proves it zero; else None."""
-    subs = {v: sympy.Rational(t) for v, t in zip(problem.variables, x)}
+    subs = {v: t if isinstance(t, sympy.Basic) else sympy.Rational(t)
+            for v, t in zip(problem.variables, x)}
     try:
         val = g.xreplace(subs)
         if val.is_Number:
@@ -1236,12 +1488,18 @@ def _zeros_of(u: sympy.Expr, ctx: _SignCtx) -> list:
     if u.is_Mul:
         out = []
         for f in u.args:
-            out += _zeros_of(f, ctx)
+            z = _zeros_of(f, ctx)
+            if () in z:
+                return [()]
+            out += [c for c in z if c not in out]
         return out
     if u.is_Pow:
-        if u.exp.is_positive:
+        sign = _exponent_sign(u.exp, ctx)
+        if sign > 0:
             return _zeros_of(u.base, ctx)
-        return []
+        if sign < 0:
+            return []      # b**(-p) is never 0 (where it is defined)
+        return [(u,)]      # b**p with p of unknown sign: 0 where b = 0 and p > 0
     if isinstance(u, (sympy.Abs,) + _ODD_MONOTONE):
         return _zeros_of(u.args[0], ctx)
     if isinstance(u, sympy.sin):
@@ -1260,6 +1518,17 @@ def _zeros_of(u: sympy.Expr, ctx: _SignCtx) -> list:
         except _Unknown:
             pass
     return [(u,)]
+
+
+def _exponent_sign(p: sympy.Expr, ctx: _SignCtx) -> int:
+    """+1 / -1 when the exponent ``p`` is positive / negative on the whole box (by its
+    assumptions or its enclosure), else 0."""
+    if p.is_positive:
+        return 1
+    if p.is_negative:
+        return -1
+    lo, hi = ctx.interval(p)
+    return 1 if lo > 0 else (-1 if hi < 0 else 0)
 
 
 def _pair_factors(factors: list, ctx: _SignCtx):
@@ -1645,6 +1914,7 @@ def _local_closure(g: sympy.Expr, problem: ModeProblem):
             hess[i][j] = sympy.diff(grads[i], eqv[j])
     lo_all, hi_all = problem.lo, problem.hi
     idx = [problem.variables.index(v) for v in eqv]
+    smooth = SmoothnessTest(g, problem.variables)
     for frac in LOCAL_RADII:
         lo, hi = lo_all.copy(), hi_all.copy()
         radii = {}
@@ -1654,6 +1924,8 @@ def _local_closure(g: sympy.Expr, problem: ModeProblem):
             lo[k], hi[k] = max(lo_all[k], c - r), min(hi_all[k], c + r)
             radii[v] = r
         sub_box = {v: (lo[k], hi[k]) for k, v in enumerate(problem.variables)}
+        if not smooth.mask(lo[None, :], hi[None, :])[0]:
+            continue        # a Taylor argument needs g twice differentiable there
         mats_lo = np.zeros((n, n))
         mats_hi = np.zeros((n, n))
         ok = True
@@ -1728,8 +2000,8 @@ def _branch_and_bound(g: sympy.Expr, problem: ModeProblem, strict: bool, local_b
     variables = problem.variables
     prog = iv.compile_program(g, variables)
     grads = None
-    if not (g.has(sympy.Piecewise, sympy.sign, sympy.Heaviside)
-            or any(iv.is_wrap(a) for a in g.atoms(sympy.Function))):
+    smooth = SmoothnessTest(g, variables)
+    if not smooth.never:
         try:
             grads = [iv.compile_program(sympy.diff(g, v), variables) for v in variables]
         except iv.UnsupportedExpression:
@@ -1761,8 +2033,11 @@ def _branch_and_bound(g: sympy.Expr, problem: ModeProblem, strict: bool, local_b
         with np.errstate(all="ignore"):
             elo, ehi = prog.interval(cur_lo, cur_hi)
             if grads is not None:
+                # the mean-value form only where g is differentiable on the box
                 mlo, mhi = _mean_value(prog, grads, cur_lo, cur_hi)
-                elo, ehi = np.maximum(elo, mlo), np.minimum(ehi, mhi)
+                use = smooth.mask(cur_lo, cur_hi) & np.isfinite(mlo) & np.isfinite(mhi)
+                elo = np.where(use, np.maximum(elo, mlo), elo)
+                ehi = np.where(use, np.minimum(ehi, mhi), ehi)
         ok = ehi < 0 if strict else ehi <= 0
         if local_box is not None:
             inside = np.all((cur_lo >= llo) & (cur_hi <= lhi), axis=1)
@@ -1804,6 +2079,92 @@ def _branch_and_bound(g: sympy.Expr, problem: ModeProblem, strict: bool, local_b
             queue_lo, queue_hi = [rest_lo], [rest_hi]
         pending = sum(len(q) for q in queue_lo)
     return _BB(True, boxes, 1.0, "every box proved", candidates)
+
+
+class SmoothnessTest:
+    """Where an expression is differentiable: the boxes on which none of its
+    non-smooth sub-expressions (abs, sign, min/max, wrap and atan2 at their jumps,
+    fractional powers, log, acos/asin/atanh at the edge of their domain) is at a
+    point where it is not smooth.  Mean-value and Taylor enclosures are valid only on
+    such boxes.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+    variables : sequence of sympy.Symbol, the box columns' order
+    """
+
+    def __init__(self, expr: sympy.Expr, variables: Sequence[sympy.Symbol]):
+        self.never = expr.has(sympy.Piecewise)
+        self.tests: list[tuple[str, iv.Program, iv.Program | None]] = []
+        seen = set()
+        for node in sympy.preorder_traversal(expr) if _ops(expr) <= NORMAL_FORM_MAX_OPS \
+                else ():
+            test = self._test(node)
+            if test is None or test in seen:
+                continue
+            seen.add(test)
+            kind, a, b = test
+            try:
+                self.tests.append((kind, iv.compile_program(a, variables),
+                                   iv.compile_program(b, variables) if b is not None
+                                   else None))
+            except iv.UnsupportedExpression:
+                self.never = True
+        if _ops(expr) > NORMAL_FORM_MAX_OPS:
+            self.never = True
+
+    @staticmethod
+    def _test(node):
+        if isinstance(node, (sympy.Abs, sympy.sign, sympy.Heaviside)):
+            return ("nonzero", node.args[0], None)
+        if isinstance(node, (sympy.Min, sympy.Max)):
+            a, *rest = node.args
+            if len(rest) == 1:
+                return ("nonzero", a - rest[0], None)
+            return ("never", sympy.S.Zero, None)
+        if iv.is_wrap(node):
+            return ("wrap", node.args[0], None)
+        if isinstance(node, sympy.atan2):
+            return ("atan2", node.args[0], node.args[1])
+        if isinstance(node, sympy.log):
+            return ("positive", node.args[0], None)
+        if isinstance(node, (sympy.asin, sympy.acos, sympy.atanh)):
+            return ("unit", node.args[0], None)
+        if node.is_Pow and not node.exp.is_Integer:
+            return ("positive", node.base, None)
+        if node.is_Pow and node.exp.is_negative:
+            return ("nonzero", node.base, None)
+        if node.is_Function and type(node).__name__ in ("floor", "ceiling", "frac"):
+            return ("never", sympy.S.Zero, None)
+        return None
+
+    def mask(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """(N,) bool: the expression is differentiable on box k (lo, hi: (N, n))."""
+        ok = np.full(len(lo), not self.never)
+        if self.never:
+            return ok
+        with np.errstate(all="ignore"):
+            for kind, a, b in self.tests:
+                if kind == "never":
+                    return np.zeros(len(lo), bool)
+                alo, ahi = a.interval(lo, hi)
+                if kind == "nonzero":
+                    ok &= (alo > 0) | (ahi < 0)
+                elif kind == "positive":
+                    ok &= alo > 0
+                elif kind == "unit":
+                    ok &= (alo > -1) & (ahi < 1)
+                elif kind == "wrap":
+                    # jumps at odd multiples of pi: smooth when [alo, ahi] lies inside
+                    # one branch ((2n - 1) pi, (2n + 1) pi), with a margin
+                    na = np.floor((alo / math.pi + 1) / 2 - WRAP_MARGIN)
+                    nb = np.floor((ahi / math.pi + 1) / 2 + WRAP_MARGIN)
+                    ok &= (na == nb) & (np.abs(alo) < 1e9) & (np.abs(ahi) < 1e9)
+                elif kind == "atan2":
+                    xlo, xhi = b.interval(lo, hi)
+                    ok &= (xlo > 0) | (alo > 0) | (ahi < 0)
+        return ok
 
 
 def _mean_value(prog, grads, lo, hi):
@@ -1955,6 +2316,9 @@ def _analyze(g: sympy.Expr, problem: ModeProblem, options: LyapunovOptions, role
             out.falsify_semi({}, val)
         return out
     methods = options.methods
+    ignored = _ignored_variables(g, problem)
+    if ignored:
+        _refute_definite_along(g, problem, ignored, out, role)
 
     def run(name, fn, *args):
         # a failing method decides nothing; the others still run
@@ -1977,7 +2341,9 @@ def _analyze(g: sympy.Expr, problem: ModeProblem, options: LyapunovOptions, role
         run("falsification", _try_falsify, g, problem, out, options, deadline, role)
         if out.done:
             return out
-    if "sos" in methods and out.definite == "unknown" and time.perf_counter() < deadline:
+    if "sos" in methods and out.definite == "unknown" and time.perf_counter() < deadline \
+            and not ignored:
+        # (SOS's reference function covers only the variables g depends on)
         run("SOS", _try_sos, g, problem, out, True, deadline)
         if out.semi == "unknown" and time.perf_counter() < deadline and \
                 out.definite == "unknown":
@@ -1987,6 +2353,41 @@ def _analyze(g: sympy.Expr, problem: ModeProblem, options: LyapunovOptions, role
     if "interval" in methods and (out.definite == "unknown" or out.semi == "unknown"):
         run("interval", _try_interval, g, problem, out, role, options, deadline)
     return out
+
+
+def _ignored_variables(g: sympy.Expr, problem: ModeProblem) -> list[sympy.Symbol]:
+    """Equilibrium variables (with a proper interval) that ``g`` does not depend on."""
+    return [x for x in problem.eq_vars
+            if not g.has(x) and problem.box[x][0] < problem.box[x][1]]
+
+
+def _refute_definite_along(g: sympy.Expr, problem: ModeProblem, ignored, out: _Outcome,
+                           role: str) -> None:
+    """g does not see ``ignored``: g(x* + s e_y) = g(x*), so g < 0 away from x* fails
+    where g(x*) = 0 (exactly) -- recorded as a definite counterexample."""
+    y = ignored[0]
+    lo, hi = problem.box[y]
+    c = float(problem.x_star[y])
+    far = hi if hi - c >= c - lo else lo
+    values = []
+    for x in problem.variables:
+        if x == y:
+            values.append(sympy.Rational(Fraction((c + far) / 2)))
+        elif x in problem.x_star:
+            values.append(problem.x_star[x])
+        else:
+            a, b = problem.box[x]
+            values.append(sympy.Rational(Fraction((a + b) / 2)))
+    exact = _exact_value(g, problem, values)
+    name = "V" if role == "V" else "V-dot"
+    if exact is not None and exact >= 0:
+        out.falsify_definite({str(x): float(v) for x, v in zip(problem.variables, values)},
+                             float(exact))
+        out.tried.append(f"{name} does not depend on {y}: it vanishes on the line through "
+                         f"x* along {y}, not only at the equilibrium")
+    else:
+        out.tried.append(f"{name} does not depend on {', '.join(map(str, ignored))}: not "
+                         "definite in it unless it is negative at x*")
 
 
 def _lasalle(problem: ModeProblem, out: _Outcome) -> str:
@@ -2037,6 +2438,8 @@ def _lasalle(problem: ModeProblem, out: _Outcome) -> str:
                 if h == 0:
                     continue
                 z = _zeros_of(h, ctx)
+                if () in z:
+                    continue         # d/dt u may vanish on the whole piece
                 if not z:
                     dead = True      # d/dt u != 0 on the piece: nothing stays in it
                     steps.append(f"on {_describe(atoms)}: d/dt({a}) = {h} != 0")
@@ -2076,6 +2479,37 @@ def _nonzero(e: sympy.Expr, problem: ModeProblem, at) -> bool:
     return lo > 0 or hi < 0
 
 
+def _value_at_equilibrium(v: sympy.Expr, problem: ModeProblem):
+    """V at the equilibrium, for every value of the free variables (t, registers with a
+    domain, ``free`` coordinates): ("zero",), ("nonzero", point, value) with a point of
+    the domain where V(x*) != 0 for certain, or ("unknown", why)."""
+    v0 = v.xreplace(problem.x_star)
+    if v0.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
+        return ("unknown", "V is undefined at x*")
+    if v0 == 0 or _identically_zero(v0):
+        return ("zero",)
+    free = [x for x in problem.variables if x not in problem.x_star]
+    try:
+        prog = iv.compile_program(v0, free)
+    except iv.UnsupportedExpression as exc:
+        return ("unknown", str(exc))
+    lo = np.array([problem.box[x][0] for x in free])
+    hi = np.array([problem.box[x][1] for x in free])
+    rng = np.random.default_rng(0)
+    points = [(lo + hi) / 2]
+    if free and len(free) <= 4:
+        points += [np.array(c) for c in itertools.product(*zip(lo, hi))]
+    points += list(lo + (hi - lo) * rng.random((INVERSE_SAMPLES, len(free))))
+    for p in points:
+        val = certain_value(prog, p)
+        if val is not None and val != 0:
+            full = dict(zip(free, p))
+            point = {str(x): float(problem.x_star[x]) if x in problem.x_star
+                     else float(full[x]) for x in problem.variables}
+            return ("nonzero", point, float(val))
+    return ("unknown", f"V(x*) = {v0} is not certainly 0 nor certainly non-zero")
+
+
 def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions,
                  candidate: sympy.Expr | None = None, extra_cert: dict | None = None,
                  method_prefix: str = "") -> LyapunovResult:
@@ -2086,23 +2520,25 @@ def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions
         return LyapunovResult(mode=mode, verdict="unknown", property="none", method="",
                               vdot="", tried=(f"setup: {exc}",),
                               seconds=time.perf_counter() - t0)
-    deadline = t0 + options.seconds
+    t1 = time.perf_counter()       # the budget is for the provers, not the set-up
+    deadline = t1 + options.seconds
     notes = list(problem.notes)
     # V positive definite (as -V negative definite); V(x*) must be 0
     v = problem.v
-    v0 = v.xreplace(problem.x_star)
-    v0s = _simplify(v0, thorough=True) if v0 != 0 else v0
-    if v0s != 0 and v0s.is_number and not problem.free_vars:
-        pd = _Outcome()
-        finite = v0s.is_extended_real and v0s.is_finite
-        pd.falsify_definite(_point_dict(problem, problem.star_vector()),
-                            float(-v0s) if finite else None)
-        what = f"V(x*) = {v0s} != 0" if finite else "V is undefined at x*"
-        pd.tried.append(f"{what}: V is not positive definite around the declared "
-                        "equilibrium (give the equilibrium or error coordinates where V "
-                        "vanishes)")
+    at_star = _value_at_equilibrium(v, problem)
+    if at_star[0] == "zero":
+        pd = _analyze(-v, problem, options, "V", t1 + options.seconds / 3)
     else:
-        pd = _analyze(-v, problem, options, "V", t0 + options.seconds / 3)
+        pd = _Outcome()
+        if at_star[0] == "nonzero":
+            _, point, value = at_star
+            pd.falsify_definite(point, -value)
+            pd.tried.append(f"V(x*) = {value:.6g} != 0 (certain): V is not positive "
+                            "definite around the declared equilibrium (give the "
+                            "equilibrium or error coordinates where V vanishes)")
+        else:
+            pd.tried.append(f"V(x*) was not shown to be 0 ({at_star[1]}); V is not "
+                            "proved positive definite")
     vd_options = options
     if pd.definite == "falsified":
         # the verdict is decided; only the cheap methods describe V-dot
@@ -2133,14 +2569,24 @@ def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions
         verdict = "proved"
     else:
         verdict = "unknown"
-    if ce is not None and ce:
-        pt = [ce[str(x)] for x in problem.variables]
-        val = evaluate_exact(problem.vdot, problem.variables, pt)
-        ce_val = float(val) if val is not None else None
-        vv = evaluate_exact(problem.v, problem.variables, pt)
-        v_val = float(vv) if vv is not None else None
     tried = list(dict.fromkeys([f"V: {t}" for t in pd.tried] +
                                [f"V-dot: {t}" for t in vd.tried]))
+    obstacles = list(problem.obstacles)
+    if problem.v.has(T):
+        obstacles.append("V depends on t: a proof of stability also needs W(x) <= "
+                         "V(t, x) for all t >= 0 with W positive definite, which is not "
+                         "checked; write V without t")
+    if verdict == "proved" and obstacles:
+        verdict = "unknown"
+    if verdict == "falsified" and not problem.coordinates_valid:
+        # a point in coordinates that are not shown to be coordinates refutes nothing
+        tried.append("counterexample in the error coordinates not counted: "
+                     + ", ".join(f"{k}={v:.4g}" for k, v in ce.items()))
+        verdict, ce, ce_of, method = "unknown", None, None, ""
+    if ce is not None and ce:
+        pt = [ce[str(x)] for x in problem.variables]
+        ce_val = _certain_float(problem.vdot, problem, pt)
+        v_val = _certain_float(problem.v, problem, pt)
     if vd.definite == "falsified" and prop == "negative_semidefinite" and vd.ce_definite:
         tried.append("V-dot: negative definite refuted at " + ", ".join(
             f"{k}={v:.4g}" for k, v in vd.ce_definite.items()) + " (V-dot = 0 there)")
@@ -2160,7 +2606,16 @@ def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions
         counterexample_of=ce_of, v_at_counterexample=v_val,
         domain={str(x): [float(a), float(b)] for x, (a, b) in problem.box.items()},
         equilibrium={str(x): float(val) for x, val in problem.x_star.items()},
-        notes=tuple(notes))
+        notes=tuple(notes), obstacles=tuple(obstacles))
+
+
+def _certain_float(expr: sympy.Expr, problem: ModeProblem, point) -> float | None:
+    """``expr`` at a point when its value is certain (see :func:`certain_value`)."""
+    try:
+        val = certain_value(iv.compile_program(expr, problem.variables), point)
+    except iv.UnsupportedExpression:
+        return None
+    return float(val) if val is not None else None
 
 
 # =========================================================================== synthesis
@@ -2399,21 +2854,6 @@ def _guarded_mode_result(automaton, mode, options, **kw) -> LyapunovResult:
                               seconds=time.perf_counter() - t0)
 
 
-def _time_varying_is_not_proved(automaton: HybridAutomaton, mode, result):
-    """A candidate V(t, x) proves nothing without a t-free bound W(x) <= V(t, x) for
-    every t >= 0 (V = x^2 e^{-t} decreases along x' = 0.1 x, which diverges): such a
-    "proved" becomes "unknown", with the reason."""
-    if result.verdict != "proved" or mode.lyapunov is None:
-        return result
-    from hybrid.model import TIME
-    if TIME not in automaton.expand(mode.lyapunov).free_symbols:
-        return result
-    why = ("V depends on t: V-dot < 0 holds, but a proof of stability also needs "
-           "W(x) <= V(t, x) for all t >= 0 with W positive definite, which is not "
-           "checked; write V without t")
-    return replace(result, verdict="unknown", notes=tuple(result.notes) + (why,))
-
-
 def check_lyapunov(automaton: HybridAutomaton,
                    options: LyapunovOptions | None = None) -> tuple[LyapunovResult, ...]:
     """The Lyapunov verdict of every checked mode (and of the switched certificate).
@@ -2452,8 +2892,7 @@ def check_lyapunov(automaton: HybridAutomaton,
         spec = options.coordinates_for(m)
         has = mode.lyapunov is not None or (spec is not None and spec.lyapunov is not None)
         if has:
-            results.append(_time_varying_is_not_proved(
-                automaton, mode, _guarded_mode_result(automaton, m, options)))
+            results.append(_guarded_mode_result(automaton, m, options))
             continue
         if options.synthesize == "off":
             raise _err(automaton, "modes", f"mode {m!r} has no lyapunov candidate; give "

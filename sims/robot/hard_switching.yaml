@@ -128,6 +128,10 @@ scenario:
 checks:
   lyapunov:
     modes: [TT, OA]
+    # Trajectory tracking stabilises the set {y = 0, theta = 0}: V_TT says nothing of
+    # the progress x along the reference.
+    free:
+      TT: [x]
     domains:
       TT:
         x: [-5, 45]

@@ -197,6 +197,11 @@ scenario:
 checks:
   lyapunov:
     modes: [TT, OA, GG, GO]
+    # Trajectory tracking and the final turn stabilise sets, not points: V_TT says
+    # nothing of the progress x along the reference, V_GO nothing of the position.
+    free:
+      TT: [x]
+      GO: [x, y]
     domains:
       TT:
         x: [-5, 45]
