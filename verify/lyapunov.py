@@ -617,6 +617,9 @@ class ModeProblem:
     #: False when error coordinates are not shown to be a change of coordinates: then
     #: neither a proof nor a counterexample in them counts.
     coordinates_valid: bool = True
+    #: The mode's invariant in the analysis variables (numbers substituted), or None:
+    #: a counterexample counts only inside it.
+    invariant: sympy.Basic | None = None
 
     @property
     def lo(self) -> np.ndarray:
@@ -1062,6 +1065,13 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
         rates = dict(zip(state, flow))
         base_vars = list(state)
         kept = []
+    invariant = None
+    if mode.invariant is not None:
+        invariant = automaton.expand(mode.invariant)
+        _check_size(invariant, "the invariant")
+        invariant = iv.normalize_functions(invariant)
+        if spec is not None:
+            invariant = to_z(invariant)
     if any(e.has(T) for e in [v, *rates.values()]):
         rates[T] = sympy.S.One
 
@@ -1082,9 +1092,13 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
             defaulted.append(f"t in [0, {automaton.simulation.horizon}]")
         else:
             c = float(x_star.get(x, eq_names.get(name, 0)))
-            box[x] = (c - DEFAULT_HALF_WIDTH, c + DEFAULT_HALF_WIDTH)
-            defaulted.append(f"{name} in [{c - DEFAULT_HALF_WIDTH:g}, "
-                             f"{c + DEFAULT_HALF_WIDTH:g}]")
+            # the default box respects the invariant's bounds on x
+            lo, hi = _invariant_bounds(invariant, x, consts)
+            lo, hi = max(lo, c - DEFAULT_HALF_WIDTH), min(hi, c + DEFAULT_HALF_WIDTH)
+            if not lo <= c <= hi:
+                lo, hi = c - DEFAULT_HALF_WIDTH, c + DEFAULT_HALF_WIDTH
+            box[x] = (lo, hi)
+            defaulted.append(f"{name} in [{lo:g}, {hi:g}]")
 
     # ----- resolve non-smooth functions on the box, then V-dot
     # no clock here: the simplifications are bounded by size limits, so that V-dot's
@@ -1149,7 +1163,7 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
         if x in x_star:
             lo, hi = box[x]
             if not (lo <= float(x_star[x]) <= hi):
-                notes.append(f"the equilibrium {x} = {x_star[x]} lies outside its domain "
+                obstacles.append(f"the equilibrium {x} = {x_star[x]} lies outside its domain "
                              f"[{lo:g}, {hi:g}]")
     eq_vars = tuple(x for x in variables if x in x_star)
     free_vars = tuple(x for x in variables if x not in x_star)
@@ -1166,7 +1180,27 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
         box={x: box[x] for x in variables}, v=v_num, vdot=vdot_num,
         vdot_display=str(display), v_display=str(v), rates=rates_num, notes=notes,
         coordinates=coordinates, closes=closes, defaulted=defaulted_used,
-        obstacles=tuple(obstacles), coordinates_valid=coordinates_valid)
+        obstacles=tuple(obstacles), coordinates_valid=coordinates_valid,
+        invariant=None if invariant is None else _rationalize(invariant.xreplace(consts)))
+
+
+def _invariant_bounds(invariant, x: sympy.Symbol, consts) -> tuple[float, float]:
+    """Bounds on ``x`` that an invariant states directly (``x >= c``, ``x < c`` as
+    conjuncts, c a number); (-inf, inf) when none."""
+    lo, hi = -math.inf, math.inf
+    if invariant is None:
+        return lo, hi
+    for rel in (invariant.args if isinstance(invariant, sympy.And) else (invariant,)):
+        if not isinstance(rel, (sympy.GreaterThan, sympy.StrictGreaterThan,
+                                sympy.LessThan, sympy.StrictLessThan)):
+            continue
+        a, b = rel.lhs.xreplace(consts), rel.rhs.xreplace(consts)
+        greater = isinstance(rel, (sympy.GreaterThan, sympy.StrictGreaterThan))
+        if a == x and b.is_number and b.is_real:
+            lo, hi = (max(lo, float(b)), hi) if greater else (lo, min(hi, float(b)))
+        elif b == x and a.is_number and a.is_real:
+            lo, hi = (lo, min(hi, float(a))) if greater else (max(lo, float(a)), hi)
+    return lo, hi
 
 
 def _check_size(e: sympy.Basic, what: str) -> None:
@@ -2578,11 +2612,12 @@ def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions
                          "checked; write V without t")
     if verdict == "proved" and obstacles:
         verdict = "unknown"
-    if verdict == "falsified" and not problem.coordinates_valid:
-        # a point in coordinates that are not shown to be coordinates refutes nothing
-        tried.append("counterexample in the error coordinates not counted: "
-                     + ", ".join(f"{k}={v:.4g}" for k, v in ce.items()))
-        verdict, ce, ce_of, method = "unknown", None, None, ""
+    if verdict == "falsified":
+        why = _counterexample_does_not_count(problem, ce)
+        if why:
+            tried.append(f"counterexample {', '.join(f'{k}={v:.4g}' for k, v in ce.items())}"
+                         f" not counted: {why}")
+            verdict, ce, ce_of, method = "unknown", None, None, ""
     if ce is not None and ce:
         pt = [ce[str(x)] for x in problem.variables]
         ce_val = _certain_float(problem.vdot, problem, pt)
@@ -2607,6 +2642,38 @@ def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions
         domain={str(x): [float(a), float(b)] for x, (a, b) in problem.box.items()},
         equilibrium={str(x): float(val) for x, val in problem.x_star.items()},
         notes=tuple(notes), obstacles=tuple(obstacles))
+
+
+def _counterexample_does_not_count(problem: ModeProblem, ce: Mapping[str, float]):
+    """Why a point where V or V-dot violates its inequality is no counterexample for
+    the automaton, or None: it must be a state of the mode (error coordinates shown to
+    be coordinates, and closing, so that the point is a state and not a pairing of
+    coordinates with free original variables no state has) inside its invariant."""
+    if not problem.coordinates_valid:
+        return "the error coordinates are not shown to be a change of coordinates"
+    if problem.coordinates is not None and not problem.closes:
+        return ("the error dynamics do not close: the point pairs error coordinates with "
+                "original variables that no state may have")
+    if problem.invariant is None or problem.invariant is sympy.true:
+        return None
+    inv = problem.invariant
+    missing = inv.free_symbols - set(problem.variables)
+    if missing:
+        return ("the invariant depends on " + ", ".join(sorted(map(str, missing)))
+                + ", which the point does not give")
+    try:
+        prog = iv.compile_program(inv, problem.variables)
+        pt = np.array([[ce[str(x)] for x in problem.variables]])
+        vals = [None] * len(prog.ops)
+        with np.errstate(all="ignore"):
+            for k, op in enumerate(prog.ops):
+                vals[k] = prog._interval_op(op, vals, pt, pt, 1)
+        may_true, may_false = vals[prog.root]
+    except (iv.UnsupportedExpression, TypeError, ValueError, KeyError):
+        return "the invariant could not be evaluated there"
+    if bool(np.all(may_true)) and not bool(np.any(may_false)):
+        return None
+    return "it is not certainly inside the mode's invariant"
 
 
 def _certain_float(expr: sympy.Expr, problem: ModeProblem, point) -> float | None:
