@@ -35,7 +35,24 @@ BatchFunction = Callable[..., np.ndarray]
 
 
 class _Printer(NumPyPrinter):
-    """NumPy printer with a cheap Piecewise (sympy's simplifies every condition)."""
+    """NumPy printer with a cheap Piecewise (sympy's simplifies every condition), and
+    exact numbers as float literals: the decimal 0.1 of a file (the rational 1/10)
+    is the double 0.1, the correctly rounded ``p/q``."""
+
+    def _print_Rational(self, expr):
+        try:
+            value = int(expr.p) / int(expr.q)   # int / int rounds correctly
+        except OverflowError:
+            return super()._print_Rational(expr)
+        return repr(value)
+
+    def _print_Integer(self, expr):
+        if abs(expr.p) <= 2**53:
+            return super()._print_Integer(expr)
+        try:
+            return repr(float(int(expr.p)))     # 1e300, not 301 digits
+        except OverflowError:
+            return super()._print_Integer(expr)
 
     def _print_Piecewise(self, expr):
         out = "numpy.nan"

@@ -10,6 +10,8 @@ The grammar (see ``docs/FORMAT.md``):
 * arithmetic: int and float literals, names, ``+ - * / **``, unary ``-``/``+``,
   parentheses and calls (positional arguments only) of the functions in
   :data:`FUNCTIONS`; ``pi`` is the only built-in constant;
+* a float literal is the exact rational of the decimal as written (``0.1`` is 1/10,
+  so ``0.1 + 0.2 - 0.3`` is exactly 0); compiled code uses its nearest double;
 * conditions: comparisons ``< <= > >=`` (chains ``a < b < c`` mean ``a < b and b < c``)
   joined by ``and``, ``or``, ``not``, and the literals ``True``/``False``;
 * ``where(condition, a, b)`` is the value ``a`` where the condition holds, else ``b``;
@@ -30,6 +32,7 @@ import ast
 import difflib
 import math
 import re
+import unicodedata
 import warnings
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -39,6 +42,7 @@ import mpmath
 import numpy as np
 import sympy
 from sympy.core.function import ArgumentIndexError
+from sympy.printing.precedence import precedence
 from sympy.printing.str import StrPrinter
 
 from .errors import ExpressionError
@@ -55,6 +59,9 @@ MAX_DEPTH = 100
 MAX_POWER_BITS = 14_000
 #: Largest exponent of a power of an irrational number (``sqrt(2)**1000``).
 MAX_SYMBOLIC_EXPONENT = 1_000
+#: Largest magnitude of a numeric exponent of a non-constant base (``x**1000``;
+#: ``x**(10**10)`` is refused: expanding or differentiating it would never end).
+MAX_EXPONENT = 1_000
 
 
 #: Decimal digits of a sympy Float made from a Python float (53 bits).
@@ -329,13 +336,45 @@ def _is_number(value: object) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+#: A decimal float literal as Python (or YAML) writes it: ``1.5``, ``.5``, ``5.``,
+#: ``1e-9``, ``-2.5E+3``, ``1_000.5``.
+_DECIMAL = re.compile(r"[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9][0-9_]*)"
+                      r"(?:[eE][-+]?[0-9][0-9_]*)?")
+
+
+def _underflows(value: float, text: str) -> bool:
+    """Whether a literal ``text`` is not zero but its double ``value`` is (1e-400)."""
+    if value != 0:
+        return False
+    mantissa = re.split(r"[eE]", text.strip(), maxsplit=1)[0]
+    return bool(_DECIMAL.fullmatch(text.strip())) and bool(re.search(r"[1-9]", mantissa))
+
+
 def _number(value: int | float, text: str = "") -> sympy.Expr:
-    """The sympy number for a Python int or float (floats keep their exact value)."""
+    """The exact sympy number of a Python int or float.
+
+    A float is the exact rational of the decimal as written: ``text`` (the literal's
+    source) when it is a decimal literal of that float, else the float's shortest
+    decimal, ``repr(value)`` (the same for any literal of up to 15 significant
+    digits).  So ``0.1`` is 1/10 and ``1e-300`` is 1/10**300; simulation uses the
+    nearest double of it, which is ``value`` again.
+
+    Raises ExpressionError for a float that is not finite (``1e400``) or that is
+    written non-zero but is zero as a double (``1e-400``).
+    """
     if isinstance(value, int):
         return sympy.Integer(value)
-    if not math.isfinite(value):
-        raise ExpressionError(f"{value!r} is not a finite number", text)
-    return sympy.Float(value)
+    if not math.isfinite(value) or _underflows(value, text):
+        raise ExpressionError(f"{text or repr(value)} is out of the range of floating "
+                              "point", text)
+    if value == 0:   # (and never Rational("0e999999999"), which computes 10**999999999)
+        return sympy.S.Zero
+    literal = text.strip().replace("_", "")
+    if _DECIMAL.fullmatch(literal):
+        number = sympy.Rational(literal)
+        if number.p / number.q == value:   # int / int is correctly rounded
+            return number
+    return sympy.Rational(repr(value))
 
 
 def _not_a_value(kind: str, value: object) -> ExpressionError:
@@ -366,6 +405,17 @@ def _power_too_large(base: sympy.Expr, exponent: sympy.Expr) -> bool:
         bits = max(abs(base.p), base.q).bit_length()
         return abs(exponent) * bits > MAX_POWER_BITS
     return abs(exponent) > MAX_SYMBOLIC_EXPONENT
+
+
+def _float_power(base: sympy.Rational, exponent: sympy.Rational) -> sympy.Float:
+    """``base**exponent`` of a fraction as a 53-bit Float, computed with enough
+    bits that the rounding of ``base`` does not grow with the exponent."""
+    bits = 80 + max(abs(exponent.p), exponent.q).bit_length()
+    with mpmath.workprec(bits):
+        power = (int(exponent.p) if exponent.q == 1
+                 else mpmath.mpf(exponent.p) / exponent.q)
+        value = (mpmath.mpf(base.p) / base.q) ** power
+    return sympy.Float(value, precision=53)
 
 
 # --------------------------------------------------------------------------- the parser
@@ -540,7 +590,7 @@ class _Parser:
         if isinstance(result, sympy.Expr) and (result.is_extended_real is False
                                                or result.has(sympy.I)):
             # sqrt(-1), log(-1), asin(2), but also sqrt(-exp(x)) = I*exp(x/2)
-            self.fail(f"the value {result} is not a real number", where)
+            self.fail(f"the value {to_source(result)} is not a real number", where)
         return result
 
     def arith(self, node: ast.expr) -> sympy.Expr:
@@ -550,9 +600,11 @@ class _Parser:
         if isinstance(node, ast.Constant):
             if isinstance(node.value, bool):
                 self.fail(f"{node.value} is a condition, not a number", node)
-            if isinstance(node.value, float) and not math.isfinite(node.value):
+            literal = self.span(node)[1]
+            if isinstance(node.value, float) and (not math.isfinite(node.value)
+                                                  or _underflows(node.value, literal)):
                 self.fail("number out of the range of floating point", node)
-            return _number(node.value)
+            return _number(node.value, literal)
         if isinstance(node, ast.Name):
             return self.name(node)
         if isinstance(node, ast.UnaryOp):
@@ -571,9 +623,26 @@ class _Parser:
     def binop(self, node: ast.BinOp) -> sympy.Expr:
         if isinstance(node.op, ast.Pow):
             base, exponent = self.arith(node.left), self.arith(node.right)
+            if _power_too_large(base, exponent) and base.is_Rational and base.q != 1 \
+                    and exponent.is_Rational:
+                # (1 + 1e-9)**10**10 has billions of digits exactly: a fraction to a
+                # huge power is a float (correctly rounded; its range checked here).
+                if base.is_negative and exponent.q != 1:
+                    shown = self.text[self.start(node):self.end(node)]
+                    self.fail(f"the value of `{shown}` is not a real number", node)
+                return self.checked(_float_power(base, exponent), self.binop_span(node))
             if _power_too_large(base, exponent):
-                self.fail("the power is too large to compute exactly",
-                          self.binop_span(node))
+                shown = self.text[self.start(node):self.end(node)]
+                self.fail(f"the power `{shown}` is too large to compute exactly (more "
+                          f"than {MAX_POWER_BITS} bits, or an exponent of an irrational "
+                          f"number above {MAX_SYMBOLIC_EXPONENT}; docs/FORMAT.md, "
+                          "Limits)", self.binop_span(node))
+            if exponent.is_Number and not base.is_number and \
+                    abs(exponent) > MAX_EXPONENT:
+                shown = self.text[self.start(node):self.end(node)]
+                self.fail(f"the exponent {to_source(exponent)} of `{shown}` is larger in "
+                          f"magnitude than {MAX_EXPONENT}, the limit for a non-constant "
+                          "base (docs/FORMAT.md, Limits)", self.binop_span(node))
             return self.build(sympy.Pow, (base, exponent), self.binop_span(node))
         # A left-associative chain a + b - c * d / e ..., walked without recursion.
         spine = []
@@ -687,7 +756,25 @@ def _parser(text: object, names: Mapping[str, sympy.Symbol], kind: str) -> _Pars
     if len(text) > MAX_LENGTH:
         raise ExpressionError(f"expression too long ({len(text)} characters; "
                               f"at most {MAX_LENGTH})", text[:80] + "...")
+    _check_ascii(text)
     return _Parser(text, names)
+
+
+def _check_ascii(text: str) -> None:
+    """Refuse any non-ASCII character before :func:`ast.parse` sees the text.
+
+    Python NFKC-folds identifiers (``ſin`` is ``sin``, ``𝑥`` is ``x``), so a name that
+    looks different would silently mean another; expressions are ASCII only.
+    """
+    for column, char in enumerate(text):
+        if ord(char) > 127:
+            name = unicodedata.name(char, "")
+            what = f"U+{ord(char):04X}" + (f" {name}" if name else "")
+            raise ExpressionError(
+                f"non-ASCII character {char!r} ({what}) at column {column + 1}: "
+                "expressions use ASCII only (letters, digits, _, operators); Python "
+                "would fold some such names into others (e.g. ſin into sin)", text,
+                column, char)
 
 
 def _guarded(run: Callable[[], object], text: object):
@@ -839,23 +926,75 @@ def parse_distribution(text: str | int | float,
         parser.arity(body, _DISTRIBUTIONS[kind])
         args = tuple(parser.arith(arg) for arg in body.args)
         if kind == "uniform" and (args[1] - args[0]).is_positive is False:
-            parser.fail(f"uniform(low, high) needs low < high; got low = {args[0]}, "
-                        f"high = {args[1]}", body)
+            parser.fail(f"uniform(low, high) needs low < high; got low = "
+                        f"{to_source(args[0])}, high = {to_source(args[1])}", body)
         if kind == "normal" and args[1].is_positive is False:
-            parser.fail(f"normal(mean, std) needs std > 0; got std = {args[1]}",
+            parser.fail(f"normal(mean, std) needs std > 0; got std = "
+                        f"{to_source(args[1])}",
                         body.args[1])
         return Distribution(kind, args, text)
     return _guarded(run, text)
 
 
 # --------------------------------------------------------------------------- printing
+#: Most significant digits of an exact number printed as a decimal rather than p/q
+#: (2**-100 is a finite decimal of 70 digits).
+_DECIMAL_DIGITS = 30
+
+
+def _decimal_text(number: sympy.Rational) -> str | None:
+    """The exact decimal of a rational, as Python writes floats (``0.3``, ``1e-300``,
+    ``-2.5e+20``), or None if it is not a finite decimal of a few digits (1/3)."""
+    p, q = int(number.p), int(number.q)
+    twos = (q & -q).bit_length() - 1
+    fives, rest = 0, q >> twos
+    while rest % 5 == 0:
+        rest //= 5
+        fives += 1
+    if rest != 1:
+        return None
+    places = max(twos, fives)                  # number = m / 10**places
+    m = abs(p) * (10**places // q)
+    digits = str(m)
+    stripped = digits.rstrip("0")
+    exponent = len(digits) - len(stripped) - places   # number = stripped * 10**exponent
+    digits = stripped
+    if len(digits) > _DECIMAL_DIGITS:
+        return None
+    sign = "-" if p < 0 else ""
+    point = len(digits) + exponent             # digits before the decimal point
+    if -4 <= point - 1 < 16:                   # the range where repr is positional
+        if exponent >= 0:
+            return f"{sign}{digits}{'0' * exponent}"
+        if point > 0:
+            return f"{sign}{digits[:point]}.{digits[point:]}"
+        return f"{sign}0.{'0' * -point}{digits}"
+    mantissa = digits[0] + (f".{digits[1:]}" if len(digits) > 1 else "")
+    return f"{sign}{mantissa}e{point - 1:+03d}"
+
+
 class _SourcePrinter(StrPrinter):
-    """Prints sympy expressions and conditions in the file syntax."""
+    """Prints sympy expressions and conditions in the file syntax.
+
+    Exact numbers that are finite decimals print as decimals (3/10 as ``0.3``, which
+    reads back as exactly 3/10), other rationals as fractions (``1/3``).
+    """
 
     def _print_Float(self, expr: sympy.Float) -> str:
         if expr._prec <= 53 and math.isfinite(float(expr)):
             return repr(float(expr))     # shortest text that reads back exactly
         return super()._print_Float(expr)
+
+    def _print_Rational(self, expr: sympy.Rational) -> str:
+        return _decimal_text(expr) or super()._print_Rational(expr)
+
+    def _print_Integer(self, expr: sympy.Integer) -> str:
+        text = super()._print_Integer(expr)
+        if len(text.lstrip("-")) > 16 and text.endswith("000"):   # 10**20 as 1e+20
+            short = _decimal_text(expr)
+            if short is not None and len(short) < len(text):
+                return short
+        return text
 
     def _print_Mul(self, expr: sympy.Mul) -> str:
         # Read back, "2*(y + 4)*z" is (2*(y + 4))*z and sympy distributes 2*(y + 4):
@@ -865,7 +1004,24 @@ class _SourcePrinter(StrPrinter):
                 and any(isinstance(factor, sympy.Add) for factor in rest.args)):
             inner = super()._print_Mul(rest)
             return f"-({inner})" if coeff == -1 else f"{self._print(coeff)}*({inner})"
+        if coeff.is_Rational and not coeff.is_Integer:
+            # a decimal coefficient as 0.3*x, not sympy's 3*x/10
+            decimal = _decimal_text(abs(coeff))
+            if decimal is not None:
+                sign = "-" if coeff.is_negative else ""
+                inner = self.parenthesize(rest, precedence(expr), strict=True)
+                if inner.startswith("1/"):
+                    return f"{sign}{decimal}{inner[1:]}"
+                return f"{sign}{decimal}*{inner}"
         return super()._print_Mul(expr)
+
+    def _print_Pow(self, expr: sympy.Pow, rational: bool = False) -> str:
+        e = expr.exp
+        if e.is_Rational and not e.is_Integer and e.is_positive and e != sympy.S.Half:
+            decimal = _decimal_text(e)
+            if decimal is not None:   # x**2.5, not x**(5/2)
+                return f"{self.parenthesize(expr.base, precedence(expr))}**{decimal}"
+        return super()._print_Pow(expr, rational)
 
     def _print_Exp1(self, expr) -> str:
         return "exp(1)"

@@ -38,6 +38,7 @@ import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from . import expr as _expr
+from . import limits as _limits
 from .errors import ExpressionError, HybridError, ModelError, SourceSpan
 from .expr import parse_condition, parse_distribution, parse_expression, parse_guard
 from .model import (TIME, Circle, Distribution, Guard, HybridAutomaton, Initial, Mode,
@@ -466,6 +467,65 @@ def _names_in(text: Any) -> list[tuple[str, int]]:
     return [(name, max(col, 0)) for col, name in found]
 
 
+# --------------------------------------------------------------------------- sizes
+
+class _SizeEstimator:
+    """(polynomial degree, tree size) of an expression with its lets substituted,
+    computed on the let definitions (each once) without expanding anything.
+
+    Degree: state variables, registers and ``t`` 1, parameters and numbers 0; a sum
+    (and every function) takes the largest degree of its arguments, a product the
+    sum, ``a**n`` ``|n|`` times the degree of ``a`` (``n`` a number or an expression
+    of parameters, at their values).  Size: nodes of the expanded tree.
+    """
+
+    def __init__(self, parameters: set, values: dict):
+        self.parameters = parameters
+        self.values = values
+        self.lets: dict[sympy.Symbol, tuple[float, float]] = {}
+
+    def estimate(self, expr: sympy.Basic) -> tuple[float, float]:
+        memo: dict[int, tuple[float, float]] = {}
+        # Post-order without recursion (sympy trees of long sums can be deep).
+        stack = [(expr, False)]
+        while stack:
+            node, ready = stack.pop()
+            if id(node) in memo:
+                continue
+            if not ready and node.args:
+                stack.append((node, True))
+                stack.extend((arg, False) for arg in node.args if id(arg) not in memo)
+                continue
+            memo[id(node)] = self.node(node, [memo[id(a)] for a in node.args])
+        return memo[id(expr)]
+
+    def node(self, node: sympy.Basic, args: list[tuple[float, float]]
+             ) -> tuple[float, float]:
+        if not node.args:
+            if node in self.lets:
+                return self.lets[node]
+            if isinstance(node, sympy.Symbol):
+                return (0.0 if node in self.parameters else 1.0), 1.0
+            return 0.0, 1.0
+        size = 1.0 + sum(s for _, s in args)
+        if isinstance(node, sympy.Mul):
+            return sum(d for d, _ in args), size
+        if isinstance(node, sympy.Pow):
+            (base, _), (exp_degree, _) = args
+            if base == 0:
+                return 0.0, size
+            if exp_degree == 0:
+                try:
+                    power = abs(float(node.exp.xreplace(self.values)))
+                except (TypeError, ValueError, OverflowError):
+                    power = math.inf
+                if math.isnan(power):
+                    power = math.inf
+                return base * power, size
+            return base + exp_degree, size
+        return max(d for d, _ in args), size
+
+
 # --------------------------------------------------------------------------- format layer
 
 class _Builder:
@@ -473,6 +533,12 @@ class _Builder:
 
     KIND = {"state": "a state variable", "register": "a register",
             "parameter": "a parameter", "let": "a let"}
+    SIMULATION_MAXIMA = {"max_jumps": _limits.MAX_JUMPS,
+                         "max_jumps_per_instant": _limits.MAX_JUMPS_PER_INSTANT}
+    SIMULATION_MAXIMA_WHY = {
+        "max_jumps": "jumps of one run; a run past it ends with status max_jumps",
+        "max_jumps_per_instant": "jumps at one instant; past it a run ends with "
+                                 "status zeno_instant"}
 
     def __init__(self, doc: _Document):
         self.doc = doc
@@ -643,6 +709,7 @@ class _Builder:
         mode_names = tuple(m.name for m in modes)
         transitions = self.read_transitions(top.get("transitions"), mode_names, state,
                                             registers)
+        self.check_sizes(parameters, values, lets, modes, transitions)
         initial = self.read_initial(top["initial"], mode_names, state, registers,
                                     register_defaults, lets)
         scenario = self.read_scenario(top.get("scenario"), state, parameters)
@@ -657,6 +724,47 @@ class _Builder:
             register_defaults=register_defaults, lets=lets, scenario=scenario,
             checks=MappingProxyType(checks), plot=plot, simulation=simulation,
             source=self.source, spans=MappingProxyType(self.doc.spans()))
+
+    def check_sizes(self, parameters, values, lets, modes, transitions) -> None:
+        """Refuse expressions whose polynomial degree after substituting the lets is
+        beyond :data:`hybrid.limits.MAX_DEGREE`.
+
+        Estimated on the definitions (each let once), never by expanding: a chain of
+        lets each using the previous one twice (``l2: l1*(l1 + 1)``, ...) doubles the
+        degree and the size at every step.
+        """
+        estimator = _SizeEstimator({symbol(n) for n, _ in parameters},
+                                   dict(zip((symbol(n) for n, _ in parameters), values)))
+        for name, expr in lets:
+            path = f"let.{name}"
+            estimate = estimator.estimate(expr)
+            self.refuse_size(estimate, path, f"let {name!r}")
+            estimator.lets[symbol(name)] = estimate
+        fields = []
+        for mode in modes:
+            base = f"modes.{mode.name}"
+            fields += [(f"{base}.flow.{v}", e) for v, e in zip(self.doc.value["state"],
+                                                               mode.flow)]
+            fields += [(f"{base}.{k}", e) for k, e in (("invariant", mode.invariant),
+                                                       ("lyapunov", mode.lyapunov))
+                       if e is not None]
+        for k, tr in enumerate(transitions):
+            base = f"transitions.{k}"
+            fields.append((f"{base}.when", tr.guard.function))
+            if tr.provided is not None:
+                fields.append((f"{base}.provided", tr.provided))
+            fields += [(f"{base}.reset.{v}", e) for v, e in tr.reset]
+        for path, expr in fields:
+            self.refuse_size(estimator.estimate(expr), path, "this expression")
+
+    def refuse_size(self, estimate: tuple[float, float], path: str, what: str) -> None:
+        degree, size = estimate
+        if degree > _limits.MAX_DEGREE:
+            raise self.error(
+                f"{what} has polynomial degree about {degree:.3g} once its lets are "
+                f"substituted, more than the maximum {_limits.MAX_DEGREE:,} (estimated "
+                "without expanding; docs/FORMAT.md, Limits): simplify the expression "
+                "or the chain of lets", path)
 
     def declare(self, name: Any, kind: str, path: str) -> None:
         problem = _name_problem(name)
@@ -1075,7 +1183,26 @@ class _Builder:
                 item, f"simulation.{key}", f"simulation.{key}", positive=True,
                 integer=key in ("max_jumps", "max_jumps_per_instant"),
                 allow_inf=key == "max_step")
-        return SimulationSettings(**settings)
+            maximum = self.SIMULATION_MAXIMA.get(key)
+            if maximum is not None and settings[key] > maximum:
+                raise self.error(
+                    f"simulation.{key} = {_show(item)} is more than the maximum "
+                    f"{maximum:,} ({self.SIMULATION_MAXIMA_WHY[key]}; see "
+                    f"docs/FORMAT.md, Limits)", f"simulation.{key}")
+        result = SimulationSettings(**settings)
+        steps = result.horizon / result.max_step
+        if steps > _limits.MAX_RUN_STEPS:
+            which = "simulation.max_step" if "max_step" in settings else \
+                "simulation.horizon"
+            raise self.error(
+                f"simulation.max_step = {result.max_step:g} s would take "
+                f"horizon / max_step = {steps:.3g} steps to reach the horizon "
+                f"{result.horizon:g} s, more than the {_limits.MAX_RUN_STEPS:,} steps a "
+                f"run may take; expected max_step >= horizon / "
+                f"{_limits.MAX_RUN_STEPS:,} = "
+                f"{result.horizon / _limits.MAX_RUN_STEPS:.3g} s (docs/FORMAT.md, "
+                "Limits)", which)
+        return result
 
 
 def _number_expr(value: float) -> sympy.Expr:

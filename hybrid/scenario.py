@@ -4,6 +4,10 @@ Run ``seed`` draws its values from ``numpy.random.default_rng(seed)``, parameter
 first then state variables, each in file order; so a campaign with base seed S runs
 seeds S, S+1, ..., and any single run is replayed from its seed alone
 (``verify simulate FILE --seed SEED``).
+
+One call draws at most :data:`hybrid.limits.MAX_SAMPLES` runs (every run's values
+are held in memory); the seeds may be any sized iterable, e.g. a ``range``, read one
+by one.  Campaigns (:mod:`verify.campaign`) stream chunks of seeds.
 """
 from __future__ import annotations
 
@@ -15,6 +19,7 @@ from typing import Sequence
 import numpy as np
 import sympy
 
+from . import limits
 from .compile import CompiledAutomaton, compile_automaton
 from .model import Distribution, HybridAutomaton, symbol
 from .simulate import simulate
@@ -57,10 +62,17 @@ def sample_scenario(model: HybridAutomaton | CompiledAutomaton,
     -------
     ScenarioDraw
     """
+    try:
+        n = len(seeds)
+    except TypeError:
+        raise TypeError("seeds: expected a sized sequence of integers (a list, tuple "
+                        "or range)") from None
+    if n > limits.MAX_SAMPLES:
+        raise ValueError(f"{n} seeds: at most {limits.MAX_SAMPLES} runs per call "
+                         "(hybrid.limits.MAX_SAMPLES); simulate them in chunks "
+                         "(verify.campaign.run_campaign)")
     compiled = model if isinstance(model, CompiledAutomaton) else compile_automaton(model)
     a = compiled.automaton
-    seeds = tuple(int(s) for s in seeds)
-    n = len(seeds)
     nominal = {symbol(k): v for k, v in a.parameter_dict.items()}
     drawn = {name: np.empty(n) for name, _ in a.scenario.parameters}
     state_draws = {name: np.empty(n) for name, _ in a.scenario.state}
@@ -69,10 +81,14 @@ def sample_scenario(model: HybridAutomaton | CompiledAutomaton,
             for name, d in a.scenario.parameters]
     plan += [(state_draws[name], d.kind, _numeric_args(d, nominal))
              for name, d in a.scenario.state]
-    for r, seed in enumerate(seeds):
+    kept = np.empty(n, dtype=object)         # exact ints (seeds may exceed int64)
+    for r, seed in enumerate(seeds):       # streamed: one seed at a time
+        seed = int(seed)
+        kept[r] = seed
         rng = np.random.default_rng(seed)
         for out, kind, args in plan:
             out[r] = _draw(kind, args, rng)
+    seeds = tuple(kept.tolist())
     P = compiled.parameter_matrix(n, drawn or None)
     X = compiled.initial_state(P)
     for name, values in state_draws.items():

@@ -25,7 +25,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from . import events, rk
+from . import events, limits, rk
 from .tableaus import METHODS
 from .compile import CompiledAutomaton, compile_automaton
 from .model import HybridAutomaton, SimulationSettings
@@ -53,6 +53,9 @@ GUARD_STEP_FACTOR = 3.0
 SMALL_STEP = 1e-9
 SMALL_STEP_OF_HORIZON = 1e-7
 MAX_SMALL_STEPS = 1000
+#: Work budget of one run (steps, accepted or retried, plus jumps; see
+#: :data:`hybrid.limits.MAX_RUN_STEPS`): past it the run ends with ``max_steps``.
+MAX_RUN_STEPS = limits.MAX_RUN_STEPS
 RUNNING = -1
 RECORD_LEVELS = ("dense", "steps", "jumps")
 _CODE = {s: k for k, s in enumerate(STATUS_CODES)}
@@ -153,6 +156,8 @@ class _Run:
         self.instant_log: dict[int, list[int]] = {}
         self.band_rate = np.zeros(n)   # |dg/dt| of the guard just taken, per run
         self.small_steps = np.zeros(n, dtype=int)
+        self.work = np.zeros(n, dtype=np.int64)    # steps tried per run (budget)
+        self.budget = int(MAX_RUN_STEPS)
         self.t_start = self.t.copy()
         self.X_start, self.R_start, self.mode_start = X.copy(), R.copy(), mode.copy()
         # Recorded steps: arrays per accepted batch step; jumps likewise.
@@ -228,6 +233,17 @@ class _Run:
         s = self.s
         t, Y, F = self.t[act], self.X[:, act], self.F[:, act]
         h = np.minimum(np.minimum(self.h[act], self.horizon - t), s.max_step)
+        # The work budget: one check per batch step.
+        self.work[act] += 1
+        spent = self.work[act] + self.jumps[act] > self.budget
+        if spent.any():
+            for k in np.nonzero(spent)[0]:
+                self._stop_budget(act[k])
+            keep = ~spent
+            if not keep.any():
+                return
+            act, t, h = act[keep], t[keep], h[keep]
+            Y, F = self.X[:, act], self.F[:, act]
         step = rk.rk_step(self.tableau, self._rhs(act), t, Y, F, h)
         norm = rk.error_norm(self.tableau, step.error, Y, step.y_new, s.rtol, s.atol)
         factor = rk.step_factor(norm, self.tableau.error_order)
@@ -345,6 +361,15 @@ class _Run:
         self.small_steps[idx] = np.where(small, self.small_steps[idx] + 1, 0)
         for k in np.nonzero(self.small_steps[idx] > MAX_SMALL_STEPS)[0]:
             i = idx[k]
+            if h[k] >= self.s.max_step * (1 - 1e-9):
+                self._stop(i, Status.STEP_UNDERFLOW,
+                           f"{MAX_SMALL_STEPS} steps in a row shorter than "
+                           f"{SMALL_STEP_OF_HORIZON:g} x horizon in mode "
+                           f"{self._mode_name(i)} at t={t_end[k]:.12g}: "
+                           f"simulation.max_step = {self.s.max_step:g} s is too small "
+                           f"for the horizon {self.horizon:g} s (expected max_step >= "
+                           f"horizon / {limits.MAX_RUN_STEPS:g})")
+                continue
             self._stop(i, Status.STEP_UNDERFLOW,
                        f"{MAX_SMALL_STEPS} steps in a row shorter than "
                        f"{SMALL_STEP_OF_HORIZON:g} x horizon in mode {self._mode_name(i)} "
@@ -489,6 +514,19 @@ class _Run:
         if self.status[i] == RUNNING:
             self.status[i] = _CODE[status]
             self.message[i] = message
+
+    def _stop_budget(self, i: int) -> None:
+        """End run ``i`` whose steps plus jumps exceed the work budget."""
+        done = f"{int(self.work[i]) - 1} steps and {int(self.jumps[i])} jumps"
+        why = ""
+        if self.s.max_step * self.budget < self.horizon:
+            why = (f"; simulation.max_step = {self.s.max_step:g} s cannot reach the "
+                   f"horizon {self.horizon:g} s in {self.budget} steps (expected "
+                   f"max_step >= horizon / {self.budget})")
+        self._stop(i, Status.MAX_STEPS,
+                   f"{done} by t={self.t[i]:.12g} in mode {self._mode_name(i)}: more "
+                   f"than the {self.budget} steps plus jumps a run may take "
+                   f"(hybrid.limits.MAX_RUN_STEPS){why}")
 
     def _mode_name(self, i: int) -> str:
         return self.c.automaton.modes[self.mode[i]].name

@@ -28,6 +28,7 @@ class Status(str, enum.Enum):
     INVARIANT_VIOLATED = "invariant_violated"
     NON_FINITE = "non_finite"
     STEP_UNDERFLOW = "step_underflow"
+    MAX_STEPS = "max_steps"
 
     @property
     def advice(self) -> str:
@@ -50,6 +51,9 @@ _ADVICE = {
     Status.STEP_UNDERFLOW: "the step size fell below machine precision: the flow is "
                            "too stiff or discontinuous inside a mode (a sign() or abs() "
                            "in a flow with sliding?)",
+    Status.MAX_STEPS: "the run spent its work budget (hybrid.limits.MAX_RUN_STEPS "
+                      "steps plus jumps): shorten the horizon, loosen rtol/atol or "
+                      "raise simulation.max_step",
 }
 
 STATUS_CODES: tuple[Status, ...] = tuple(Status)

@@ -192,3 +192,104 @@ def test_an_observed_time_above_an_exact_bound_is_re_simulated_before_it_fails(
     assert r.observed_max <= r.bound + conv.TIME_TOL
     assert "re-simulated with method dop853, rtol 1e-12" in r.explanation
     assert "1 within it" in r.explanation
+
+
+# ------------------------------------------------------------------ robustness
+C1 = os.path.join(DATA, "redteam", "c1.yaml")
+
+
+def test_c1_negative_gains_do_not_use_the_go_to_goal_certificate(recwarn):
+    """c1: the go-to-goal identities hold with k2 = k3 = -1 (thR' = -tanh(thR), which
+    converges), but the certificate's hypotheses k2 > 0, k3 > 0 fail: it is not used
+    (it gave log of a negative number and a None in the explanation)."""
+    import warnings
+    warnings.simplefilter("always")
+    c = compile_automaton(load(C1))
+    traces = simulate_scenario(c, range(20), horizon=60, record="steps").traces()
+    r = check_convergence(c, traces, ConvergenceOptions(mode="GG", target="d <= df",
+                                                        samples=20, horizon=60))
+    assert r.verdict == "unknown" and r.bound_kind != "certified"
+    g = r.go_to_goal
+    assert g["used"] is False
+    failed = g["hypotheses_failed"]
+    assert failed["entries"] == failed["of"] == 20
+    assert "k2 = -1" in failed["failed"] and "k3 = -1" in failed["failed"]
+    assert "certificate was not used" in r.explanation and "k2 = -1" in r.explanation
+    assert r.entries == r.reached == 20 and 0 < r.observed_max < 60
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
+def test_c1_on_the_command_line_gives_an_answer_without_traceback(capfd):
+    from verify import cli
+    code = cli.main(["check", C1, "--quiet"])
+    out, err = capfd.readouterr()
+    assert code in (1, 3) and "Traceback" not in err and "Warning" not in err
+    assert "not used" in out and "k2 = -1" in out
+
+
+@pytest.mark.parametrize("bad", [dict(k2=-1.0), dict(k3=0.0), dict(vmax=-1.5),
+                                 dict(df=0.0), dict(d0=math.nan), dict(th0=math.inf)])
+def test_go_to_goal_formulas_refuse_failed_hypotheses(bad):
+    args = dict(d0=2.0, th0=1.0, df=0.05, vmax=1.5, k2=1.5, k3=5.0) | bad
+    for fn in (go_to_goal_bound, go_to_goal_exact, paper_bound):
+        with pytest.raises(ValueError, match="go-to-goal bound needs"):
+            fn(**args)
+
+
+@pytest.mark.parametrize("value", [None, math.inf, -math.inf, math.nan])
+def test_every_branch_of_the_explanation_formats_missing_and_non_finite_values(value):
+    opts = ConvergenceOptions(mode="GG", target="d <= df", samples=3, horizon=value
+                              if value is not None else 10.0)
+    e = conv.Entry(seed=0, run=0, t=value if value is not None else 0.0, x=np.zeros(2),
+                   registers=np.zeros(0), parameters=np.zeros(0), stay=1.0,
+                   reached=None, left_by="horizon")
+    in_situ = {"reached_before_leaving": 0, "left_first": 0, "left_by": {}}
+    gtg = {"identities": "x", "paper_epsilons": {"eps1": value, "eps2": value},
+           "a_priori": {"bound": value, "d0_max": value}, "paper_bound_max": value,
+           "entries_over_paper_bound": 0, "observed_vs_exact_max_error": value}
+    rate = {"used": [{"function": "W", "kind": "linear", "rate": value, "box": {},
+                      "box_source": "observed", "proven": False, "reason": "r"}],
+            "entries_outside_box": 1}
+    rejected = {"hypotheses": "k2 > 0", "entries": 1, "of": 1, "first_seed": None,
+                "failed": [f"k2 = {value}"]}
+    for g, rt in ((gtg, None), (None, rate), (None, None), (None, {"reason": value})):
+        for verdict in ("pass", "unknown", "fail"):
+            text = conv._explain(opts, [e], [value], value, "certified", value,
+                                 in_situ, g, rt, [(e, value, value, "why")], 1, verdict,
+                                 rejected)
+            assert isinstance(text, str) and "not used" in text
+            text = conv._explain(opts, [e], [None], value, None, value, in_situ, g, rt,
+                                 [], 0, verdict)
+            assert isinstance(text, str)
+    assert "nothing to bound" in conv._explain(opts, [], [], value, None, value,
+                                               in_situ, None, None, [], 0, "unknown")
+
+
+def test_rate_proofs_do_not_depend_on_the_order_of_the_box():
+    # Bisection order and the random samples follow the sorted variable names, not a
+    # set's iteration order (which follows PYTHONHASHSEED: tests/test_reproducible.py).
+    k, v, vref = sympy.symbols("k v vref", real=True)
+    F = -2 * k * (v - vref) ** 2 + sympy.Rational(45, 100) * (v - vref) ** 2
+    H = (v - vref) ** 2 - sympy.Rational(1, 100)
+    boxes = [{k: (0.25, 0.25), v: (3.7, 35.1), vref: (20.0, 20.0)},
+             {v: (3.7, 35.1), vref: (20.0, 20.0), k: (0.25, 0.25)}]
+    results = [prove_rate(sympy.expand(F), H, b, equivalent=[F]) for b in boxes]
+    assert results[0][0] and results[1][0]
+
+
+def test_cruise_control_is_certified():
+    c = compile_automaton(load(os.path.join(DATA, "cruise_control.yaml")))
+    traces = simulate_scenario(c, range(50), horizon=60, record="steps").traces()
+    r = check_convergence(c, traces, ConvergenceOptions(mode="cruise",
+                                                        target="e**2 <= 0.01",
+                                                        samples=50, horizon=60))
+    assert r.verdict == "pass" and r.bound_kind == "certified"
+    used = r.rate["used"][0]
+    assert used["kind"] == "exponential" and used["proven"]
+    assert used["rate"] == pytest.approx(0.45, rel=1e-6)     # 0.9 x the exact 2k
+    # Exact times ln(|e0|/0.1)/0.25 of the entries, and the bound ln(V0/0.01)/rate.
+    e0 = [tr.segments[0].x[0][0] - 20 for tr in traces]
+    assert r.observed_max == pytest.approx(max(math.log(abs(x) / 0.1) / 0.25
+                                               for x in e0), rel=1e-6)
+    assert r.bound == pytest.approx(max(math.log(x * x / 0.01) for x in e0) / 0.45,
+                                    rel=1e-6)

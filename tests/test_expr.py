@@ -44,8 +44,8 @@ GOOD = [
     ("x ** 2 ** 3", x**8),
     ("-x**2", -(x**2)),
     ("(x + 1) * (y - 2)", (x + 1) * (y - 2)),
-    ("2.5 * v", sympy.Float(2.5) * v),
-    ("1e-3", sympy.Float(0.001)),
+    ("2.5 * v", sympy.Rational(5, 2) * v),
+    ("1e-3", sympy.Rational(1, 1000)),
     ("7", sympy.Integer(7)),
     ("1/3", sympy.Rational(1, 3)),
     ("pi / 2", pi / 2),
@@ -112,15 +112,93 @@ def test_values_at_points(text, point, value):
 
 
 @pytest.mark.parametrize("value, expected", [
-    (3, sympy.Integer(3)), (2.5, sympy.Float(2.5)), (-1e-9, sympy.Float(-1e-9)),
+    (3, sympy.Integer(3)), (2.5, sympy.Rational(5, 2)),
+    (-1e-9, sympy.Rational(-1, 10**9)), (0.1, sympy.Rational(1, 10)),
 ])
 def test_numbers_as_python_values(value, expected):
     assert parse_expression(value, NAMES) == expected
 
 
-def test_float_literal_keeps_the_binary_value():
+def test_float_literal_is_the_exact_decimal():
+    # A decimal literal is the exact rational of the decimal as written: sympy never
+    # rounds while combining terms, and the nearest double is the literal's double.
+    assert parse_expression("0.1", NAMES) == sympy.Rational(1, 10)
     assert float(parse_expression("0.1", NAMES)) == 0.1
-    assert float(parse_expression("0.1 + 0.2", NAMES)) == 0.1 + 0.2
+    assert parse_expression("0.1 + 0.2", NAMES) == sympy.Rational(3, 10)
+    assert parse_expression("0.1 + 0.2", NAMES) == parse_expression("0.3", NAMES)
+    assert float(parse_expression("0.1 + 0.2", NAMES)) == 0.3
+
+
+@pytest.mark.parametrize("text", ["-0.3*x + 0.1*x + 0.2*x",
+                                  "-0.3*(x+1) + 0.1*(x+1) + 0.2*(x+1)",
+                                  "0.1*x + 0.2*x - 0.3*x", "x*(0.1 + 0.2 - 0.3)"])
+def test_decimal_like_terms_cancel_exactly(text):
+    result = parse_expression(text, NAMES)
+    assert result is sympy.S.Zero
+    assert not result.atoms(sympy.Float)
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("1e-300", sympy.Rational(1, 10**300)),
+    ("5e-324", sympy.Rational(5, 10**324)),          # a subnormal double
+    ("1_000.5", sympy.Rational(2001, 2)),
+    (".5", sympy.Rational(1, 2)), ("5.", sympy.Integer(5)), ("1E5", sympy.Integer(10**5)),
+    ("0.30000000000000004", sympy.Rational(30000000000000004, 10**17)),
+    ("0.1234567890123456789", sympy.Rational(1234567890123456789, 10**19)),  # > a double
+    ("0e999999999", sympy.Integer(0)),
+    ("x**2.5", x ** sympy.Rational(5, 2)),
+])
+def test_decimal_literals_exactly(text, expected):
+    assert parse_expression(text, NAMES) == expected
+
+
+@pytest.mark.parametrize("text", ["1e400", "1e-400", "-2.5e-999", "1e200*1e200*1e-400"])
+def test_decimal_literals_outside_the_float_range_are_refused(text):
+    with pytest.raises(ExpressionError, match="range of floating point"):
+        parse_expression(text, NAMES)
+
+
+def test_yaml_numbers_are_exact_decimals():
+    assert parse_expression(0.1, NAMES) == sympy.Rational(1, 10)
+    assert parse_distribution(0.3, NAMES).args == (sympy.Rational(3, 10),)
+    assert parse_expression(1e-300, NAMES) == sympy.Rational(1, 10**300)
+
+
+DECIMALS = st.builds(
+    lambda sign, digits, point, exponent: (
+        f"{sign}{digits[:point]}.{digits[point:]}e{exponent}" if point is not None
+        else f"{sign}{digits}e{exponent}"),
+    st.sampled_from(["", "-"]),
+    st.integers(1, 999_999).map(str),
+    st.one_of(st.none(), st.integers(0, 6)),
+    st.integers(-10, 10))
+
+
+@settings(max_examples=200, deadline=None)
+@given(DECIMALS)
+def test_decimal_strings_parse_to_their_exact_rational(text):
+    parsed = parse_expression(text, NAMES)
+    assert parsed == sympy.Rational(text)
+    assert float(parsed) == float(text)
+    assert parse_expression(to_source(parsed), NAMES) == parsed
+    f = lambdify(parsed * x, x)
+    assert f(np.array([1.0]))[0] == float(text)
+
+
+@pytest.mark.parametrize("text", ["0.1", "0.3", "1e-300", "0.30000000000000004",
+                                  "2.5e-7", "123456.789", "1/3", "0.1 + 0.2"])
+def test_compiled_decimals_are_the_nearest_doubles(text):
+    from hybrid.compile import _Layout, _compile
+    exact = parse_expression(text, NAMES)
+    double = float(exact)
+    assert double == float(sympy.Rational(exact))
+    layout = _Layout(("x",), (), ())
+    values = np.array([1.0, -2.0, 0.5])
+    fn = _compile("f", [exact * x, exact + x], layout, "rows")
+    out = fn(np.zeros(3), values.reshape(1, -1), np.zeros((0, 3)), np.zeros((0, 3)))
+    np.testing.assert_array_equal(out[0], double * values)
+    np.testing.assert_array_equal(out[1], double + values)
+    assert f"{double!r}" in fn.source or double == 0
 
 
 def test_pi_is_builtin_unless_shadowed():
@@ -128,11 +206,15 @@ def test_pi_is_builtin_unless_shadowed():
     assert parse_expression("pi", {"pi": symbol("pi")}) == symbol("pi")
 
 
-def test_unicode_names_and_columns():
-    names = {"θ": symbol("θ")}
-    assert parse_expression("2*θ", names) == 2 * symbol("θ")
+def test_non_ascii_names_are_refused_with_their_column():
+    # Python NFKC-folds identifiers (ſin -> sin), so expressions are ASCII only.
+    names = {"θ": symbol("θ"), "x": symbol("x")}
     with pytest.raises(ExpressionError) as info:
-        parse_expression("θ + ω", names)
+        parse_expression("2*θ", names)
+    assert info.value.column == 2 and info.value.token == "θ"
+    assert "U+03B8" in str(info.value) and "column 3" in str(info.value)
+    with pytest.raises(ExpressionError) as info:
+        parse_expression("x + ω", names)
     assert info.value.column == 4 and info.value.token == "ω"
 
 
@@ -423,6 +505,16 @@ def test_round_trip_floats_exactly(value):
 
 @pytest.mark.parametrize("expr, text", [
     (sympy.Float(0.1) * x, "0.1*x"),
+    (sympy.Rational(1, 10) * x, "0.1*x"),
+    (sympy.Rational(-3, 10) * x * y, "-0.3*x*y"),
+    (sympy.Rational(3, 10) * x / y, "0.3*x/y"),
+    (sympy.Rational(3, 10) / x, "0.3/x"),
+    (x - sympy.Rational(3, 10), "x - 0.3"),
+    (x ** sympy.Rational(5, 2), "x**2.5"),
+    (sympy.Rational(1, 10**300), "1e-300"),
+    (sympy.Rational(15, 10**6), "1.5e-05"),
+    (sympy.Integer(10**20), "1e+20"),
+    (sympy.Integer(1000), "1000"),
     (sympy.Rational(1, 3), "1/3"),
     (x / 3, "x/3"),
     (x**sympy.Rational(1, 3), "x**(1/3)"),
@@ -637,14 +729,14 @@ def test_bad_guards(text, fragment):
 @pytest.mark.parametrize("text, kind, args", [
     ("uniform(5, 15)", "uniform", (5, 15)),
     ("uniform(-g, g)", "uniform", (-g, g)),
-    ("normal(0, 0.1)", "normal", (0, sympy.Float(0.1))),
+    ("normal(0, 0.1)", "normal", (0, sympy.Rational(1, 10))),
     ("normal(h, g/10)", "normal", (h, g / 10)),
     ("choice(1, 2, 3)", "choice", (1, 2, 3)),
     ("choice(pi)", "choice", (pi,)),
     ("2*g", "fixed", (2 * g,)),
     ("hypot(3, 4)", "fixed", (5,)),
     (3, "fixed", (3,)),
-    (0.5, "fixed", (sympy.Float(0.5),)),
+    (0.5, "fixed", (sympy.Rational(1, 2),)),
 ])
 def test_distributions(text, kind, args):
     dist = parse_distribution(text, NAMES)

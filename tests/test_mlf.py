@@ -3,6 +3,7 @@ import functools
 import json
 import math
 import os
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -86,16 +87,95 @@ simulation: {horizon: 1}
 
 def test_decrease_violation_reports_time_and_values():
     c = compile_automaton(loads(GROWING))
-    run = check_run(c, simulate(c).trace(0), MLFOptions(modes=("up",), horizon=1))
+    trace = simulate(c).trace(0)
+    # On V alone: the first rise above the running minimum beyond the tolerance.
+    run = check_run(c, trace, MLFOptions(modes=("up",), horizon=1, vdot=False))
     v = run.violation
-    assert v.kind == "decrease" and v.reference == pytest.approx(1.0)
+    assert v.kind == "decrease" and v.reference == pytest.approx(1.0) and v.rate is None
     assert 0 < v.t < 0.1 and v.value > v.limit
+    # With V-dot: V' = 2x * 0.1x = 0.2 at the start already, certified.
+    run = check_run(c, trace, MLFOptions(modes=("up",), horizon=1))
+    v = run.violation
+    assert v.kind == "decrease" and v.t == 0.0 and v.value == 1.0
+    assert v.rate == pytest.approx(0.2, rel=1e-12) and "interval" in v.certified_by
+    assert run.vdot_points == run.points > 0
+    assert v.to_dict()["vdot"] == v.rate and v.to_dict()["test"] == "vdot"
 
 
-def test_small_rises_within_tolerance_are_not_violations():
+def test_small_rises_within_tolerance_are_violations_only_on_vdot():
+    # V = x^2 under x' = 1e-9 x: V rises by 2e-9 over 1 s, within the tolerance of the
+    # test on V; V-dot = 2e-9 x^2 > 0 beyond rounding: V is not non-increasing.
     c = compile_automaton(loads(GROWING.replace("0.1*x", "1e-9*x")))
-    run = check_run(c, simulate(c).trace(0), MLFOptions(modes=("up",), horizon=1))
+    trace = simulate(c).trace(0)
+    run = check_run(c, trace, MLFOptions(modes=("up",), horizon=1, vdot=False))
     assert run.violation is None
+    run = check_run(c, trace, MLFOptions(modes=("up",), horizon=1))
+    assert run.violation.rate == pytest.approx(2e-9, rel=1e-9)
+
+
+# V-dot is 0 exactly (sin^2 + cos^2 = 1 is not simplified away): its float values are
+# rounding noise of both signs, which must never count.
+NOISE = """
+name: noise
+state: [x, y]
+modes:
+  q:
+    flow: {x: y*(sin(x)**2 + cos(x)**2), y: -x*(sin(y)**2 + cos(y)**2)}
+    lyapunov: x**2 + y**2
+initial: {mode: q, state: {x: 1, y: 0.3}}
+scenario:
+  state:
+    x: uniform(-2, 2)
+    y: uniform(-2, 2)
+simulation: {horizon: 5}
+"""
+
+
+def test_vdot_rounding_noise_is_not_a_violation():
+    from verify.mlf import check_batch, rate_functions
+    c = compile_automaton(loads(NOISE))
+    result = simulate_scenario(c, range(20), horizon=5)
+    batch = check_batch(c, result, MLFOptions(modes=("q",), samples=20, horizon=5,
+                                              atol=1e-6))
+    assert all(r.violation is None for r in batch)
+    assert all(r.vdot_points == r.points for r in batch)
+    # ... although the float V-dot is > 0 at many of the points.
+    tb = result.tables()
+    t, X, seg = tb.sample(4)
+    rf = rate_functions(c, "q")
+    vd = rf.numeric(t, X.T, tb.segment_registers[seg].T, tb.parameters[seg * 0].T)
+    assert (vd > 0).sum() > 10 and np.abs(vd).max() < 1e-12
+
+
+M1 = os.path.join(DATA, "redteam", "m1.yaml")
+
+
+def test_m1_v_rising_between_samples_is_found_on_vdot():
+    """m1: V = x^2 (1 + 0.0005 sin(20000 x)) under x' = -x.  V oscillates with a period
+    of about 2e-4 s in t, far below the sample spacing: on V alone every run passes
+    (aliasing); V-dot = -2x^2 (1 + ...) - 10 x^3 cos(20000 x) > 0 at most samples."""
+    opts = MLFOptions(modes=("q",), samples=200, horizon=3)
+    blind = campaign(M1, replace(opts, vdot=False))[2]
+    assert blind.verdict == "pass" and blind.violations == 0
+    assert blind.violation_probability_upper == pytest.approx(1 - 0.05 ** (1 / 200))
+    _, _, r = campaign(M1, opts)
+    assert r.verdict == "fail" and r.violations == 200 and r.samples == 200
+    assert r.violation_probability_upper == 1.0
+    fv = r.first_violation
+    assert fv["seed"] == 0 and fv["kind"] == "decrease" and fv["vdot"] > 0
+    # The values reported are V and V-dot at the point, recomputed independently.
+    c = compiled_of(M1)
+    seg = simulate_scenario(c, [0], horizon=3).trace(0).segments[0]
+    i = int(np.flatnonzero(seg.sample(4)[0] == fv["t"])[0])
+    x = float(seg.sample(4)[1][i, 0])
+    assert fv["value"] == pytest.approx(x**2 * (1 + 0.0005 * math.sin(20000 * x)),
+                                        rel=1e-12)
+    vdot = -x * (2 * x * (1 + 0.0005 * math.sin(20000 * x))
+                 + 10 * x**2 * math.cos(20000 * x))
+    assert vdot > 0 and fv["vdot"] == pytest.approx(vdot, rel=1e-9)
+    assert r.tolerances["vdot"] is True and r.tolerances["vdot_points"] == \
+        r.tolerances["points"] > 200
+    assert "V-dot" in r.explanation
 
 
 def test_relaxation_decides_the_paper_robot_switch_ins():
@@ -173,15 +253,18 @@ def test_batch_check_gives_the_records_of_the_per_trace_check(path, modes):
         assert all(r.violation is not None for r in batch)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(data=st.data())
 def test_the_screen_never_clears_a_run_the_exact_test_fails(data):
     # Runs the screen (verify.mlf._suspects) clears skip the exact per-run test, so a
-    # cleared run must have no violation: random values near the tolerances.
+    # cleared run must have no violation: random values near the tolerances, and
+    # V-dot values around 0 with any answer of the certification (the exact test
+    # asks it only about points whose float V-dot is > 0).
     from verify.mlf import MLFOptions, _first_violation, _suspects
     opts = MLFOptions(modes=("q",), relax=data.draw(st.sampled_from([0.0, 0.01])))
+    with_vdot = data.draw(st.booleans())
     n = data.draw(st.integers(1, 4))
-    t, V, seg, run = [], [], [], []
+    t, V, vd, seg, run = [], [], [], [], []
     g = 0
     for i in range(n):
         for _ in range(data.draw(st.integers(1, 3))):
@@ -193,14 +276,26 @@ def test_the_screen_never_clears_a_run_the_exact_test_fails(data):
             vals = base + np.cumsum(steps)
             t += list(np.arange(k) + 10.0 * g)
             V += list(vals)
+            vd += data.draw(st.lists(st.sampled_from(
+                [-1.0, -5e-324, 0.0, -0.0, 5e-324, 1e-300, 1.0, np.inf, -np.inf, np.nan]),
+                min_size=k, max_size=k))
             seg += [g] * k
             run += [i] * k
             g += 1
-    t, V, seg, run = map(np.asarray, (t, V, seg, run))
+    t, V, vd, seg, run = map(np.asarray, (t, V, vd, seg, run))
+    certified = data.draw(st.lists(st.booleans(), min_size=len(t), max_size=len(t)))
+    certified = np.asarray(certified, bool)
     starts = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]])
-    flag = _suspects(V, seg, run, starts, n, opts)
+    flag = _suspects(V, seg, run, starts, n, opts, vd if with_vdot else None)
     for i in range(n):
-        sel = run == i
-        found, _, _ = _first_violation(t[sel], V[sel], seg[sel], "q", None, i, opts)
+        sel = np.flatnonzero(run == i)
+
+        def certify(idx, sel=sel):
+            assert np.all(vd[sel][idx] > 0)   # asked only about float V-dot > 0
+            return certified[sel][idx], ["test"] * len(idx)
+        found, _, _ = _first_violation(t[sel], V[sel], seg[sel], "q", None, i, opts,
+                                       vd[sel] if with_vdot else None, certify)
         if found is not None:
-            assert flag[i], (found, V[sel])
+            assert flag[i], (found, V[sel], vd[sel])
+        if with_vdot and found is not None and found.rate is not None:
+            assert found.rate > 0 and np.isfinite(found.rate)

@@ -89,7 +89,7 @@ def test_undecided_check_is_skipped_with_its_reason_or_as_asked(pytester):
         "--automata-unknown=xfail").assert_outcomes(xfailed=1)
     strict = run(pytester, "--automata", str(folder), "--automata-unknown=fail")
     strict.assert_outcomes(failed=1)
-    strict.stdout.fnmatch_lines(["zeno: unknown*", "*stopped at max_jumps*"])
+    strict.stdout.fnmatch_lines(["zeno: unknown*", "*stopped with status max_jumps*"])
 
 
 def test_only_yaml_files_with_checks_under_the_paths_are_collected(pytester):
@@ -173,5 +173,7 @@ def test_multi_mode_mlf_items_report_their_own_mode(pytester):
     result.assert_outcomes(passed=1, failed=1)
     result.stdout.fnmatch_lines(["*two.yaml::mlf[[]a[]] PASSED*",
                                  "*two.yaml::mlf[[]b[]] FAILED*",
-                                 "mlf b: fail -- the nominal run: V_b rose while b was active*",
+                                 # V-dot = 2 x**2 > 0 at the switch into b, certified
+                                 "mlf b: fail -- the nominal run: V_b' = grad V . f = "
+                                 "0.27067* > 0 at t=1 s*",
                                  "*verify simulate *two.yaml --horizon 2"])

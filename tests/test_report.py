@@ -143,7 +143,9 @@ def test_defaults_without_checks_section():
     plan = check.plan_checks(a)
     assert plan.names == ("lyapunov", "mlf", "zeno") and plan.defaults_used
     assert plan.mlf.samples == 1000 and plan.mlf.modes == ("q1", "q2")
-    assert plan.zeno.samples == 1 and plan.zeno.horizon == 20
+    # a scenario: zeno samples it too (not one run)
+    from verify.zeno import SCENARIO_SAMPLES
+    assert plan.zeno.samples == SCENARIO_SAMPLES > 1 and plan.zeno.horizon == 20
     a = loads(open(os.path.join(DATA, "checks_two_tank.yaml")).read().split("checks:")[0])
     assert check.plan_checks(a).names == ("zeno",)
 
@@ -211,3 +213,143 @@ def test_robot_files_end_to_end(capsys):
     hard = os.path.join(ROOT, "sims", "robot", "hard_switching.yaml")
     code, out, _ = run(capsys, hard, "--only", "mlf,zeno", "--samples", "5")
     assert code == 1 and "chatter" in out and "switch_in" in out
+
+
+# ------------------------------------------------------------------ verdict words:
+# "fail" only when a property of the automaton is refuted; no certificate is no
+# refutation; V-dot <= 0 proves Lyapunov stability, not asymptotic stability
+
+class FakeLyapunov:
+    def __init__(self, mode, verdict, prop="none", lasalle=None, certificate=None,
+                 summary=None):
+        self.mode, self.verdict = mode, verdict
+        self.d = {"check": "lyapunov", "mode": mode, "verdict": verdict,
+                  "property": prop, "lasalle": lasalle, "certificate": certificate or {}}
+        self._summary = summary or f"lyapunov {mode}: {verdict} (x) [0.01 s]"
+
+    def to_dict(self):
+        return dict(self.d)
+
+    def summary(self):
+        return self._summary
+
+
+def test_no_common_quadratic_lyapunov_function_is_not_a_refutation():
+    from verify.report import counted_verdict
+    common = FakeLyapunov("common(q1,q2)", "falsified",
+                          certificate={"found": False, "dual_R": [[[1, 0], [0, 0]]]})
+    q1 = FakeLyapunov("q1", "proved", "negative_definite")
+    r = Report("pair", (q1, FakeLyapunov("q2", "proved", "negative_definite"), common))
+    assert counted_verdict(common) == "unknown"
+    assert r.verdict == "unknown" and r.exit_code == 3
+    d = json.loads(r.to_json())
+    jsonschema.validate(d, SCHEMA)
+    c = d["checks"][2]
+    assert c["verdict"] == "unknown" and c["analyzer_verdict"] == "falsified"
+    assert c["refutes"] is False and c["stability"].startswith("no certificate")
+    assert "FAIL" not in r.to_text() and "no certificate" in r.to_text()
+    assert "| **unknown** | no certificate" in r.to_markdown()
+    # a counterexample to a mode's V is still a refutation
+    bad = FakeLyapunov("q1", "falsified", certificate={})
+    r2 = Report("pair", (bad, common))
+    assert r2.verdict == "fail" and r2.exit_code == 1
+    assert counted_verdict(bad) == "falsified"
+
+
+def test_stability_words_of_the_lyapunov_verdicts():
+    from verify.report import stability_words
+    semi = FakeLyapunov("q", "proved", "negative_semidefinite", lasalle="not shown: ...",
+                        summary="lyapunov q: proved (negative semidefinite, sign "
+                                "analysis); V-dot = -2*x**2; LaSalle not shown [0.01 s]")
+    words = stability_words(semi.to_dict())
+    assert "Lyapunov stability proved" in words
+    assert "asymptotic stability not proved" in words
+    ev = Report("a", (semi,))._rows()[0][3]
+    assert ev.startswith("Lyapunov stability proved") and "LaSalle not shown" in ev
+    shown = FakeLyapunov("q", "proved", "negative_semidefinite", lasalle="shown: ...")
+    assert "asymptotic stability by LaSalle" in stability_words(shown.to_dict())
+    definite = FakeLyapunov("q", "proved", "negative_definite")
+    assert stability_words(definite.to_dict()).startswith("asymptotic stability proved")
+    assert stability_words(FakeLyapunov("q", "unknown").to_dict()) is None
+    assert stability_words({"check": "mlf", "verdict": "pass"}) is None
+
+
+PAIR = """
+    # Egerstedt's pair (tests/test_synthesis.py A1, A2): each mode stable, no common
+    # quadratic Lyapunov function
+    name: no-common-qlf
+    state: [x1, x2]
+    parameters: {eps: 0.1}
+    modes:
+      m1:
+        flow: {x1: -eps*x1 + x2, x2: -2*x1 - eps*x2}
+        lyapunov: 2*x1**2 + x2**2
+      m2:
+        flow: {x1: -eps*x1 + 2*x2, x2: -x1 - eps*x2}
+        lyapunov: x1**2 + 2*x2**2
+    transitions:
+      - {from: m1, to: m2, when: x1*x2 > 0}
+      - {from: m2, to: m1, when: x1*x2 < 0}
+    initial: {mode: m2, state: {x1: 0, x2: 1}}
+    checks:
+      lyapunov:
+        domain: {x1: [-1, 1], x2: [-1, 1]}
+        switched: common
+"""
+
+
+def test_switched_common_without_a_common_qlf_exits_3_not_1(capsys, tmp_path):
+    f = tmp_path / "pair.yaml"
+    f.write_text(textwrap.dedent(PAIR))
+    code, out, _ = run(capsys, str(f), "--format", "json")
+    d = json.loads(out)
+    jsonschema.validate(d, SCHEMA)
+    by_mode = {c["mode"]: c for c in d["checks"]}
+    assert by_mode["m1"]["verdict"] == by_mode["m2"]["verdict"] == "proved"
+    common = by_mode["common(m1,m2)"]
+    assert common["analyzer_verdict"] == "falsified"        # the dual certificate
+    assert "dual_R" in common["certificate"]
+    assert common["verdict"] == "unknown" and common["refutes"] is False
+    assert d["verdict"] == "unknown" and d["exit_code"] == 3 and code == 3
+    code, out, _ = run(capsys, str(f))
+    assert code == 3
+    assert out.splitlines()[0].endswith("UNKNOWN")
+    words = " ".join(out.split())            # the table wraps the evidence
+    assert "no certificate: no common quadratic Lyapunov function exists" in words
+    assert "stability under switching is not refuted" in words
+    assert "exit status 3 (unknown)" in out
+
+
+def test_semidefinite_vdot_says_lyapunov_stable_not_asymptotically(capsys, tmp_path):
+    # x' = -x, y' = 0: V-dot = -2 x^2 <= 0; {x = 0} is a line of equilibria, so
+    # LaSalle is not shown: stable, not asymptotically stable (true: y stays put)
+    f = tmp_path / "semi.yaml"
+    f.write_text(textwrap.dedent("""
+        name: semi
+        state: [x, y]
+        modes:
+          q: {flow: {x: -x, y: 0}, lyapunov: x**2 + y**2}
+        initial: {mode: q, state: {x: 1, y: 1}}
+        checks:
+          lyapunov: {domain: {x: [-1, 1], y: [-1, 1]}}
+    """))
+    code, out, _ = run(capsys, str(f), "--format", "json")
+    d = json.loads(out)
+    (q,) = [c for c in d["checks"] if c["mode"] == "q"]
+    assert q["verdict"] == "proved" and q["property"] == "negative_semidefinite"
+    assert q["lasalle"].startswith("not shown")
+    assert "Lyapunov stability proved" in q["stability"]
+    assert "asymptotic stability not proved" in q["stability"]
+    assert code == 0
+    _, text, _ = run(capsys, str(f))
+    words = " ".join(text.split())           # the table wraps the evidence
+    assert "Lyapunov stability proved (V-dot <= 0); asymptotic stability not proved" \
+        in words
+
+
+def test_no_stability_words_when_the_domain_is_no_neighbourhood():
+    from verify.report import stability_words
+    d = FakeLyapunov("q", "proved", "negative_definite").to_dict()
+    d["notes"] = ["degenerate domain: x in [0.5, 0.5] is not a neighbourhood of the "
+                  "equilibrium, so no stability follows"]
+    assert stability_words(d) is None

@@ -232,3 +232,93 @@ def test_sos_lyapunov_candidate_is_returned_with_rational_coefficients():
     assert all(c.is_Rational for c in sp.Poly(v, x, y).coeffs())
     m = syn.quadratic_form_matrix(v, [x, y])
     assert syn.is_positive_definite(m)
+
+
+# --------------------------------------------------------------------------- solver
+# failures: every cvxpy ``.value`` may be None (infeasible, unbounded, solver error,
+# a variable the problem does not use); never an exception, always an honest message
+
+DATA = __import__("pathlib").Path(__file__).parent / "data"
+
+
+def test_f12b_switched_multiple_gives_an_answer_and_keeps_the_mode_results():
+    # red-team f12b: linear guards (no crossing condition: zeta unused, value None)
+    # made ``None * float`` escape and the per-mode results were lost
+    from hybrid import load
+    results = check_lyapunov(load(str(DATA / "redteam" / "f12b.yaml")))
+    by_mode = {r.mode: r for r in results}
+    assert set(by_mode) == {"q1", "q2", "multiple(q1,q2)"}
+    for q in ("q1", "q2"):              # x' = -x: V = x^T P x from the Lyapunov equation
+        assert by_mode[q].verdict == "proved", by_mode[q].tried
+        assert by_mode[q].property == "negative_definite"
+    sw = by_mode["multiple(q1,q2)"]
+    text = " ".join(sw.tried) + " " + str(sw.certificate.get("message", ""))
+    assert "TypeError" not in text and "NoneType" not in text
+    # the file's run starts in q1 at x1 = -0.1, inside q1's guard x1 <= 0: it jumps off
+    # the switching surface at once (x1 -> 0.3 -> -0.9 -> ... in zero time), which the
+    # surface conditions do not cover -- so no "proved"
+    assert sw.verdict == "unknown"
+    assert any("initial state lies inside the guard" in o for o in sw.obstacles)
+    json.dumps([r.to_dict() for r in results])
+
+
+def test_f12b_verify_check_reports_every_mode(capsys):
+    from verify.cli import main
+    code = main(["check", str(DATA / "redteam" / "f12b.yaml"), "--format", "json"])
+    report = json.loads(capsys.readouterr().out)
+    modes = [c.get("mode") for c in report["checks"] if c["check"] == "lyapunov"]
+    assert modes == ["q1", "q2", "multiple(q1,q2)"]
+    assert all("analyzer failed" not in str(c.get("explanation", ""))
+               for c in report["checks"])
+    assert code in (0, 3)
+
+
+def test_multiple_quadratic_lyapunov_with_linear_surfaces_only():
+    # linear guards: no crossing matrix, so the multiplier zeta is not in the problem
+    a = fr([[-1, 0], [0, -1]])
+    g = fr([[1, 0], [0, 0]])                       # {x1 = 0}
+    r = fr([[-3, 0], [0, R(1, 2)]])
+    modes = [syn.SwitchedMode("q1", a), syn.SwitchedMode("q2", a)]
+    surfaces = [syn.SwitchSurface("q1->q2", "q1", "q2", g, r),
+                syn.SwitchSurface("q2->q1", "q2", "q1", g, r)]
+    res = syn.multiple_quadratic_lyapunov(modes, surfaces)
+    assert res.found, res.message
+    assert len(res.conditions) == 6
+
+
+def test_solver_failure_is_an_honest_result_not_an_exception(monkeypatch):
+    monkeypatch.setattr(syn, "SOLVER", "NO_SUCH_SOLVER")
+    a = fr([[-1, 0], [0, -1]])
+    res = syn.multiple_quadratic_lyapunov([syn.SwitchedMode("q1", a)], [])
+    assert not res.found and res.message.startswith("solver failed")
+    common = syn.common_quadratic_lyapunov([fr(A1), fr(A2)])
+    assert not common.found and common.dual is None and common.verified == ""
+    assert syn.sos_lyapunov([-symbol("x")], [symbol("x")], 2) is None
+    x = symbol("x")
+    assert syn.sos_certificate(x**2, [x]) is None
+
+
+def test_infeasible_and_unbounded_statuses_are_named():
+    import cvxpy as cp
+    v = cp.Variable()
+    assert syn._solve(cp.Problem(cp.Minimize(v), [v >= 1, v <= 0])).startswith(
+        "infeasible")
+    assert syn._solve(cp.Problem(cp.Minimize(v), [])).startswith("unbounded")
+    assert syn._solve(cp.Problem(cp.Minimize(v), [v >= 1])) is None
+    w = cp.Variable(2)
+    prob = cp.Problem(cp.Minimize(v), [v >= 1])
+    prob.solve(solver=syn.SOLVER)
+    assert list(syn._val(w, prob, default=0.0)) == [0.0, 0.0]   # unused: 0
+    try:
+        syn._val(w)                                              # no default: refuse
+    except syn._NoValue:
+        pass
+    else:
+        raise AssertionError("a None value must not pass silently")
+
+
+def test_unstable_modes_multiple_is_unknown_with_a_reason():
+    # both modes unstable: the LMI is infeasible -> unknown with the reason, no crash
+    a = fr([[1, 0], [0, 1]])
+    res = syn.multiple_quadratic_lyapunov([syn.SwitchedMode("q1", a)], [])
+    assert not res.found and ("infeasible" in res.message or "failed" in res.message)

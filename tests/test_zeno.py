@@ -160,9 +160,15 @@ def test_fit_accumulation_on_synthetic_sequences():
     # Harmonic intervals (the sum diverges), constant intervals: not Zeno.
     assert fit_accumulation(np.cumsum(1.0 / np.arange(1, 400))) is None
     assert fit_accumulation(np.arange(100.0)) is None
-    # A contraction that stops and goes on long after its would-be limit: not Zeno.
-    escape = np.concatenate([t, t[-1] + 1 + np.arange(20.0)])
-    assert fit_accumulation(escape) is None
+    # A contraction that stops well before its limit (7.5e-5 s left: resolvable) with
+    # jumps going on long after: not Zeno (the burst "stopped").
+    stop = np.concatenate([t[:30], t[29] + 1 + np.arange(20.0)])
+    assert fit_accumulation(stop) is None
+    # (Changed: this sequence was asserted "not Zeno".)  Jumps that go on to within the
+    # time resolution of their limit are Zeno whatever comes after (a simulator leaking
+    # past t_Z and starting again): every accumulation of a run counts.
+    leak = np.concatenate([t, t[-1] + 1 + np.arange(20.0)])
+    assert fit_accumulation(leak).zeno_time == pytest.approx(1 / 0.3, rel=1e-9)
     assert fit_accumulation(t[:5]) is None
 
 

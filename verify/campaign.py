@@ -13,6 +13,10 @@ per-run steps), and records are merged in seed order, so results do not depend o
 the chunk size or on ``workers``.  A consumer may stop early (sequential testing):
 it sees its records in seed order after each chunk and says how many to keep.
 
+Seeds are streamed: chunk starts come from a ``range`` and each chunk's seeds are
+made when it is submitted, so a campaign's memory does not grow with ``samples``
+(which is at most :data:`hybrid.limits.MAX_SAMPLES`).
+
 """
 from __future__ import annotations
 
@@ -29,6 +33,7 @@ from typing import Any, Protocol, Sequence
 
 
 from hybrid import CompiledAutomaton, load, compile_automaton, simulate
+from hybrid.limits import MAX_SAMPLES
 from hybrid.scenario import simulate_scenario
 
 #: Runs per call of the batch simulator (bounds memory: dense output of one chunk).
@@ -196,13 +201,16 @@ def run_campaign(compiled: CompiledAutomaton, consumers: Sequence[Consumer], *,
     t_start = time.perf_counter()
     consumers = list(consumers)
     total = 1 if seed is None else max((c.samples for c in consumers), default=0)
+    if total > MAX_SAMPLES:
+        raise ValueError(f"samples={total}: at most {MAX_SAMPLES} runs per campaign "
+                         "(hybrid.limits.MAX_SAMPLES)")
     record = max((c.record for c in consumers), key=_RECORD_ORDER.__getitem__,
                  default="jumps")
     chunk = max(1, int(chunk))
     if workers > 1 and total:
         # Every worker gets work even when the campaign is a single chunk's worth.
         chunk = min(chunk, math.ceil(total / workers))
-    starts = list(range(0, total, chunk))
+    starts = range(0, total, chunk)          # lazy: never a list of the chunks
     records: list[list[Any]] = [[] for _ in consumers]
     active = [True] * len(consumers)
     bar = Progress(total, label, progress)
@@ -276,16 +284,18 @@ def _pooled(compiled, starts, seeds_of, horizon, record, wanted, absorb, active,
     done_runs = 0
     results: dict[int, list] = {}
     pending = {}
-    queue = list(starts)
+    queue = iter(starts)    # chunk starts, made one by one as chunks are submitted
     next_start = 0          # index into starts of the next chunk to absorb
+    submitted = 0
     limit = max(1, workers * IN_FLIGHT_PER_WORKER)
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
                              initializer=_worker_init,
                              initargs=(path, tuple(sorted((overrides or {}).items())),
                                        inherit)) as pool:
         while next_start < len(starts) and any(active):
-            while queue and len(pending) < limit:
-                start = queue.pop(0)
+            while submitted < len(starts) and len(pending) < limit:
+                start = next(queue)
+                submitted += 1
                 fut = pool.submit(_worker_task, start, seeds_of(start), horizon, record,
                                   wanted(start))
                 pending[fut] = start

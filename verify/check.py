@@ -19,11 +19,13 @@ import shlex
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 from typing import Any, Mapping
 
 from hybrid import CompiledAutomaton, HybridAutomaton, ModelError, compile_automaton, load
 from hybrid.expr import parse_guard
+from hybrid.limits import MAX_SAMPLES
 
 from . import convergence as _conv
 from . import mlf as _mlf
@@ -31,6 +33,8 @@ from . import zeno as _zeno
 from .campaign import run_campaign
 from .report import Report, UnavailableResult
 from .stats import SPRT
+from .output import write_output
+from .usage import EXIT_USAGE, UsageError, parse_set
 
 CHECK_NAMES = ("lyapunov", "mlf", "zeno", "convergence")
 
@@ -44,6 +48,12 @@ CONVERGENCE_KEYS = ("mode", "target", "samples", "horizon", "seed", "domain",
 GO_TO_GOAL_KEYS = ("distance", "heading", "vmax", "k2", "k3")
 #: Run the lyapunov analyzer in a helper process while the campaigns simulate.
 LYAPUNOV_IN_BACKGROUND = True
+#: Hard limit of that process: this many seconds plus FACTOR x its per-mode budget
+#: (``checks.lyapunov.seconds``) per analysed mode; then it is stopped -> unknown.
+LYAPUNOV_HARD_SECONDS = 60.0
+LYAPUNOV_HARD_FACTOR = 10.0
+#: Address-space cap of that process (bytes).
+LYAPUNOV_MEMORY_BYTES = 12 * 2**30
 #: Defaults (DESIGN.md): samples per Monte-Carlo check.
 DEFAULT_SAMPLES = {"mlf": 1000, "zeno": 1, "convergence": 200}
 
@@ -75,7 +85,8 @@ class _Section:
     def has(self, key: str) -> bool:
         return key in self.raw and self.raw[key] is not None
 
-    def integer(self, key: str, default: int, minimum: int | None = None) -> int:
+    def integer(self, key: str, default: int, minimum: int | None = None,
+                maximum: int | None = None) -> int:
         if not self.has(key):
             return default
         v = self.raw[key]
@@ -85,6 +96,9 @@ class _Section:
         v = int(v)
         if minimum is not None and v < minimum:
             raise self.error(f"expected an integer >= {minimum}, got {v}", key)
+        if maximum is not None and v > maximum:
+            raise self.error(f"expected an integer <= {maximum:,} (the documented "
+                             f"maximum; docs/FORMAT.md, Limits), got {v:,}", key)
         return v
 
     def number(self, key: str, default: float | None, *, low: float | None = None,
@@ -189,7 +203,6 @@ class Plan:
 
 
 def _parse_only(only: str | None) -> tuple[str, ...] | None:
-    from .cli import UsageError
     if only is None:
         return None
     names = tuple(s.strip() for s in only.split(",") if s.strip())
@@ -219,7 +232,7 @@ def plan_checks(a: HybridAutomaton, *, only: str | None = None, samples: int | N
     ------
     ModelError
         A bad ``checks`` section (names the field and line).
-    verify.cli.UsageError
+    verify.usage.UsageError
         A bad ``--only``.
     """
     checks = dict(a.checks or {})
@@ -268,7 +281,8 @@ def plan_checks(a: HybridAutomaton, *, only: str | None = None, samples: int | N
                 raise sp.error(str(exc), "") from None
         mlf = _mlf.MLFOptions(
             modes=mlf_modes,
-            samples=samples or s.integer("samples", DEFAULT_SAMPLES["mlf"], 1),
+            samples=samples or s.integer("samples", DEFAULT_SAMPLES["mlf"], 1,
+                                         MAX_SAMPLES),
             horizon=s.number("horizon", horizon0, low=0, open_low=True),
             seed=seed if seed is not None else s.integer("seed", 0),
             confidence=s.number("confidence", 0.95, low=0, high=1, open_low=True,
@@ -282,7 +296,8 @@ def plan_checks(a: HybridAutomaton, *, only: str | None = None, samples: int | N
     if "zeno" in selected:
         s = _Section(a, "checks.zeno", checks.get("zeno"), ZENO_KEYS)
         zeno = _zeno.ZenoOptions(
-            samples=samples or s.integer("samples", DEFAULT_SAMPLES["zeno"], 1),
+            samples=samples or s.integer("samples", DEFAULT_SAMPLES["zeno"], 1,
+                                         MAX_SAMPLES),
             horizon=s.number("horizon", horizon0, low=0, open_low=True),
             seed=seed if seed is not None else s.integer("seed", 0),
             window=s.number("window", None, low=0, open_low=True),
@@ -290,6 +305,10 @@ def plan_checks(a: HybridAutomaton, *, only: str | None = None, samples: int | N
             structural=s.boolean("structural", True))
         if a.scenario.empty:
             zeno = replace(zeno, samples=1)
+        elif not samples and not s.has("samples"):
+            # Sample the scenario, not one run (runs of other campaigns that end
+            # Zeno-like are added in run_checks: _zeno.campaign_evidence).
+            zeno = replace(zeno, samples=_zeno.SCENARIO_SAMPLES)
     if "convergence" in selected:
         s = _Section(a, "checks.convergence", checks.get("convergence"),
                      CONVERGENCE_KEYS)
@@ -329,7 +348,8 @@ def plan_checks(a: HybridAutomaton, *, only: str | None = None, samples: int | N
                                                          ConvergenceDefaults))
         conv = _conv.ConvergenceOptions(
             mode=mode, target=target,
-            samples=samples or s.integer("samples", DEFAULT_SAMPLES["convergence"], 1),
+            samples=samples or s.integer("samples", DEFAULT_SAMPLES["convergence"], 1,
+                                         MAX_SAMPLES),
             horizon=s.number("horizon", horizon0, low=0, open_low=True),
             seed=seed if seed is not None else s.integer("seed", 0),
             domain=domain, go_to_goal=names)
@@ -408,25 +428,67 @@ class _Lyapunov:
         elif background and "fork" in multiprocessing.get_all_start_methods():
             _BACKGROUND.update(automaton=a, options=self.options)
             ctx = multiprocessing.get_context("fork")
-            self.pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx)
+            self.pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx,
+                                            initializer=_limit_memory)
             self.future = self.pool.submit(_background_job)
+            self.started = time.perf_counter()
+
+    def hard_limit(self) -> float:
+        """Seconds after which the analysis process is stopped, whatever it is doing
+        (symbolic steps have no clock of their own)."""
+        n = len(self.options.modes) if self.options.modes is not None else len(self.a.modes)
+        return LYAPUNOV_HARD_SECONDS + LYAPUNOV_HARD_FACTOR * self.options.seconds * \
+            (n + (self.options.switched != "none"))
 
     def collect(self) -> tuple:
         if self.results is not None:
             return self.results
         if self.future is not None:
+            limit = self.hard_limit()
+            stopped = False
             try:
-                self.results = self.future.result()
+                left = max(0.0, limit - (time.perf_counter() - self.started))
+                self.results = self.future.result(timeout=left)
             except ModelError:
                 raise
+            except TimeoutError:
+                stopped = True
+                self.results = (UnavailableResult("lyapunov", (
+                    f"the analysis did not finish within its hard limit of {limit:.0f} s "
+                    "and was stopped (the symbolic steps on this file are too "
+                    "expensive); simplify V or the flow, or analyse fewer modes")),)
+            except BrokenProcessPool:
+                stopped = True
+                self.results = (UnavailableResult("lyapunov", (
+                    "the analysis process died (it exceeded its memory limit of "
+                    f"{LYAPUNOV_MEMORY_BYTES / 2**30:.0f} GiB?); simplify V or the "
+                    "flow")),)
             except Exception:  # noqa: BLE001 - e.g. unpicklable results: run here
                 self.results = None
             finally:
-                self.pool.shutdown(wait=True)
+                if stopped:
+                    for proc in list(getattr(self.pool, "_processes", {}).values()):
+                        proc.kill()
+                    self.pool.shutdown(wait=False, cancel_futures=True)
+                else:
+                    self.pool.shutdown(wait=True)
                 _BACKGROUND.clear()
         if self.results is None:
             self.results = _lyapunov_results(self.a, self.options)
         return self.results
+
+
+def _limit_memory() -> None:
+    """Cap the analysis process's address space (a MemoryError there, not a machine
+    brought to its knees)."""
+    try:
+        import resource  # noqa: PLC0415 - POSIX only
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        cap = LYAPUNOV_MEMORY_BYTES if hard == resource.RLIM_INFINITY else \
+            min(hard, LYAPUNOV_MEMORY_BYTES)
+        resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
+    except (ImportError, ValueError, OSError):
+        pass
 
 
 def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
@@ -483,15 +545,24 @@ def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
     if plan.mlf is not None:
         t0 = time.perf_counter()
         r = _mlf.summarize(records["mlf"], plan.mlf if scenario else
-                           replace(plan.mlf, seed=None), replay=replay_for(plan.mlf.horizon))
+                           replace(plan.mlf, seed=None), replay=replay_for(plan.mlf.horizon),
+                           compiled=compiled)
         results.append(("mlf", (replace(r, seconds=campaign_seconds["mlf"]
                                         + time.perf_counter() - t0),)))
     if plan.zeno is not None:
         t0 = time.perf_counter()
-        structural = (_zeno.structural_check(compiled, records["zeno"])
+        zeno_runs = list(records["zeno"])
+        # Runs of the other campaigns that ended Zeno-like (zeno_instant, max_jumps)
+        # are analysed too: the zeno verdict never contradicts them.
+        for other, other_opts in (("mlf", plan.mlf), ("convergence", plan.convergence)):
+            if other_opts is not None and other in records:
+                zeno_runs += _zeno.campaign_evidence(
+                    compiled, records[other], zeno_runs, plan.zeno,
+                    horizon=other_opts.horizon, source=other)
+        structural = (_zeno.structural_check(compiled, zeno_runs)
                       if plan.zeno.structural else None)
-        r = _zeno.summarize(records["zeno"], plan.zeno, structural=structural,
-                            replay=replay_for(plan.zeno.horizon))
+        r = _zeno.summarize(zeno_runs, plan.zeno, structural=structural,
+                            replay=lambda s, h=plan.zeno.horizon: replay_for(h)(s))
         results.append(("zeno", (replace(r, seconds=campaign_seconds["zeno"]
                                          + time.perf_counter() - t0),)))
     if plan.convergence is not None:
@@ -514,8 +585,7 @@ def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
 
 def main(args) -> int:
     """``verify check`` (called by :mod:`verify.cli` with its argparse namespace)."""
-    from .cli import EXIT_USAGE, _parse_set, write_atomically
-    overrides = _parse_set(args.set)
+    overrides = parse_set(args.set)
     automaton = load(args.file, overrides=overrides)
     plan = plan_checks(automaton, only=args.only, samples=args.samples, seed=args.seed)
     report = run_checks(automaton, plan, path=args.file, overrides=overrides,
@@ -526,6 +596,6 @@ def main(args) -> int:
             "json": report.to_json}[fmt]()
     sys.stdout.write(text)
     sys.stdout.flush()
-    if getattr(args, "out", None):
-        write_atomically(args.out, text.encode())
+    if getattr(args, "out", None) not in (None, "-"):   # "-": stdout, written above
+        write_output(args.out, text.encode())
     return report.exit_code if report.exit_code in (0, 1, 3) else EXIT_USAGE

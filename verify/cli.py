@@ -8,6 +8,7 @@
 
 Exit status: 0 every check passed; 1 a property was refuted; 3 nothing refuted but
 something undecided; 2 bad input or usage (the message names file, line and field).
+``--out -`` writes to standard output; how files are written: :mod:`verify.output`.
 """
 from __future__ import annotations
 
@@ -20,55 +21,28 @@ import io
 import json
 import os
 import sys
-import tempfile
 from typing import Sequence
 
 from hybrid import HybridError, compile_automaton, load, simulate
+from hybrid.limits import MAX_SAMPLES
 from hybrid.scenario import simulate_scenario
 
-EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_UNKNOWN = 0, 1, 2, 3
+from .output import check_output_path, write_atomically, write_output
+from .usage import EXIT_FAIL, EXIT_PASS, EXIT_UNKNOWN, EXIT_USAGE, UsageError
+from .usage import parse_set as _parse_set
 
 
-class UsageError(Exception):
-    """Bad command-line arguments (exit status 2)."""
-
-
-def _parse_set(items: Sequence[str]) -> dict[str, float]:
-    out: dict[str, float] = {}
-    for item in items or ():
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise UsageError(f"--set {item!r}: expected NAME=VALUE, e.g. --set e=0.5")
-        try:
-            out[name.strip()] = float(value)
-        except ValueError:
-            raise UsageError(f"--set {item!r}: VALUE must be a number, got {value!r}") \
-                from None
-    return out
-
-
-def write_atomically(path: str, data: bytes) -> None:
-    """Write ``data`` to ``path`` all or nothing (a temporary file renamed)."""
-    folder = os.path.dirname(os.path.abspath(path)) or "."
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".verify-", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _positive(kind):
+def _positive(kind, maximum=None):
     def parse(text: str):
         try:
             value = kind(text)
-        except ValueError:
+        except (ValueError, OverflowError):
             raise argparse.ArgumentTypeError(f"expected a {kind.__name__}, got {text!r}")
         if not value > 0 or value == float("inf"):
             raise argparse.ArgumentTypeError(f"expected a finite value > 0, got {text!r}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"expected at most {maximum:,}, got {text!r} "
+                                             "(docs/FORMAT.md, Limits)")
         return value
     return parse
 
@@ -96,12 +70,13 @@ def build_parser() -> argparse.ArgumentParser:
     common(c)
     c.add_argument("--only", default=None,
                    help="comma-separated subset of lyapunov,mlf,zeno,convergence")
-    c.add_argument("--samples", type=_positive(int), default=None)
+    c.add_argument("--samples", type=_positive(int, MAX_SAMPLES), default=None)
     c.add_argument("--seed", type=_seed, default=None)
     c.add_argument("--format", choices=("text", "markdown", "json"), default="text")
-    c.add_argument("--workers", type=_positive(int), default=1)
+    c.add_argument("--workers", type=_positive(int, 1024), default=1)
     c.add_argument("--quiet", action="store_true", help="no progress bar")
-    c.add_argument("--out", default=None, help="also write the report to this file")
+    c.add_argument("--out", default=None,
+                   help="also write the report to this file (- for stdout only)")
 
     s = sub.add_parser("simulate", help="simulate one run and print its jumps")
     common(s)
@@ -109,13 +84,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=_seed, default=None,
                    help="replay the scenario draw of this run seed")
     s.add_argument("--format", choices=("json", "csv"), default="json")
-    s.add_argument("--out", default=None, help="write here instead of stdout")
+    s.add_argument("--out", default=None, help="write here instead of stdout (-: stdout)")
 
     pl = sub.add_parser("plot", help="plot one run to a PNG")
     common(pl)
     pl.add_argument("--horizon", type=_positive(float), default=None)
     pl.add_argument("--seed", type=_seed, default=None)
-    pl.add_argument("--out", default=None, help="PNG path (default: FILE stem + .png)")
+    pl.add_argument("--out", default=None,
+                    help="PNG path (default: FILE stem + .png; -: stdout)")
     return p
 
 
@@ -142,30 +118,33 @@ def _csv(trace) -> str:
 
 
 def cmd_simulate(args) -> int:
+    check_output_path(args.out)
     _, trace = _one_run(args)
     text = (json.dumps(trace.to_dict(), indent=1) + "\n" if args.format == "json"
             else _csv(trace))
-    if args.out:
-        write_atomically(args.out, text.encode())
+    if args.out is not None:
+        write_output(args.out, text.encode())
     else:
         sys.stdout.write(text)
     return EXIT_PASS
 
 
 def cmd_plot(args) -> int:
-    from hybrid.plot import plot_trace
+    check_output_path(args.out)
+    from hybrid.plot import plot_png
     compiled, trace = _one_run(args)
-    out = args.out or os.path.splitext(os.path.basename(args.file))[0] + ".png"
-    fig = plot_trace(compiled, trace)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    write_atomically(out, buf.getvalue())
-    print(f"wrote {out} ({trace.status.value}, {trace.n_jumps} jumps, "
-          f"t_final={trace.t_final:.6g})")
+    out = args.out if args.out is not None else \
+        os.path.splitext(os.path.basename(args.file))[0] + ".png"
+    data = plot_png(compiled, trace)
+    write_output(out, data)
+    where = "standard output" if out == "-" else out
+    print(f"wrote {where} ({trace.status.value}, {trace.n_jumps} jumps, "
+          f"t_final={trace.t_final:.6g})", file=sys.stderr if out == "-" else sys.stdout)
     return EXIT_PASS
 
 
 def cmd_check(args) -> int:
+    check_output_path(getattr(args, "out", None))
     from . import check as _check
     return _check.main(args)
 
@@ -182,6 +161,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (HybridError, UsageError) as exc:
         print(f"verify {args.command}: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        print(f"verify {args.command}: {exc}", file=sys.stderr)
+    except OSError as exc:
+        name = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"verify {args.command}:{name}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError:
+        print(f"verify {args.command}: out of memory (see the limits in "
+              "docs/FORMAT.md)", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"verify {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - never a traceback on the command line
+        print(f"verify {args.command}: internal error: {type(exc).__name__}: {exc} "
+              "(please report it with the file)", file=sys.stderr)
         return EXIT_USAGE

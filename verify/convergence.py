@@ -21,6 +21,8 @@ For a mode q and a target condition (``checks.convergence: {mode, target}``):
     Delta t1 + Delta t2 (tanh ~ 1 - eps1 above 10 degrees, tanh(k3 th) ~ k3 th below,
     cos^2 = 1 - eps2 after Delta t1) and the exact time (the closed form of thR, then
     ln d + d = ln d0 + d0 - vmax int_0^t cos^2 thR) are reported beside it.
+    The certificate is used only when its hypotheses hold for every entry (vmax, k2,
+    k3, df > 0; d0 >= 0 and thR(0) finite); otherwise the report says which failed.
   - *rate inequalities* proven on a box B by interval arithmetic with outward
     rounding (mpmath.iv, branch and bound): W' <= -c on B where the target does not
     hold gives T <= (W0 - Wf)/c for W the target's function (Wf = 0) or the mode's
@@ -42,6 +44,7 @@ __all__ = ["ConvergenceOptions", "Entry", "EntryRecord", "ConvergenceResult",
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any, Callable, Mapping, Sequence
@@ -57,6 +60,8 @@ from hybrid import CompiledAutomaton, HybridAutomaton, Status, Trace, compile_au
 from hybrid.expr import NUMPY_FUNCTIONS, parse_guard, sinc, wrap
 from hybrid.model import TIME, Guard, Mode, Scenario, Transition, symbol
 
+from .interval import UnsupportedExpression, compile_program
+
 #: Dense-output points per step for in-situ target times.
 PER_STEP = 8
 #: Grid of th* in (0, pi/2) over which the go-to-goal bound is minimised.
@@ -70,6 +75,15 @@ BOUND_MARGIN = 1e-9
 #: Branch and bound budget of one rate proof (boxes), and random samples of the box.
 MAX_BOXES = 3000
 RATE_SAMPLES = 4000
+#: Upper bounds this close to 0 from the vectorised interval evaluation are
+#: re-evaluated with mpmath.iv (exact where the operations are exact).
+NEAR_ZERO = 1e-10
+#: Boxes for all rate proofs of one check together.
+MAX_TOTAL_BOXES = 6000
+#: Wall-clock safety limit of all rate proofs [s].  The box budgets decide the
+#: outcome; this only stops a pathological case (the explanation then says so, and
+#: that result depends on the machine's speed).
+TIME_BUDGET = 300.0
 #: Largest expression (operations) factored for a second interval form.
 FACTOR_MAX_OPS = 200
 #: Fractions of the sampled best rate tried for a proof, in order.
@@ -230,7 +244,10 @@ class ConvergenceConsumer:
             cache = (compiled, self.options.target, _lambdify(a, guard.function),
                      guard.strict)
             _CONSUMER_CACHE["last"] = cache
-        return collect_entries(compiled, trace, self.options, cache[2], cache[3])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            with np.errstate(all="ignore"):
+                return collect_entries(compiled, trace, self.options, cache[2], cache[3])
 
     def keep(self, records) -> int | None:
         return None
@@ -384,6 +401,50 @@ def detect_go_to_goal(a: HybridAutomaton, options: ConvergenceOptions) -> GoToGo
                     target_expr=df_expr, proven=True, text=text)
 
 
+def _go_to_goal_inputs(a: HybridAutomaton, gtg: "GoToGoal", entries: Sequence[Entry]
+                       ) -> tuple[list[tuple[float, ...]], dict | None]:
+    """(d0, th0, df, vmax, k2, k3) per entry, and None, or a dict saying which of the
+    certificate's hypotheses fail (then the certificate is not used at all).
+
+    The bound needs vmax > 0, k2 > 0, k3 > 0 (thR' = -k2 tanh(k3 thR) then brings thR
+    to 0 and eq. (7) makes d decrease), 0 < df and finite d0 >= 0, th0 (the logarithms
+    ln(d0/df) and ln sinh(k3 |thR|)).
+    """
+    out, failed = [], []
+    for e in entries:
+        pv = dict(zip(a.parameter_names, e.parameters))
+        t_ = np.zeros(1)
+        X, R, Pm = e.x.reshape(-1, 1), e.registers.reshape(-1, 1), \
+            e.parameters.reshape(-1, 1)
+        why = []
+        try:
+            with np.errstate(all="ignore"):
+                d0 = float(gtg.distance(t_, X, R, Pm)[0])
+                th0 = float(gtg.heading(t_, X, R, Pm)[0])
+            df = float(a.substitute_parameters(gtg.target_expr).subs(
+                {symbol(k): v for k, v in pv.items()}))
+        except (TypeError, ValueError, ArithmeticError) as exc:
+            d0 = th0 = df = math.nan
+            why.append(f"not evaluated ({exc})")
+        vm, k2, k3 = (float(pv[n]) for n in (gtg.vmax, gtg.k2, gtg.k3))
+        for name, value, ok in ((gtg.vmax, vm, vm > 0), (gtg.k2, k2, k2 > 0),
+                                (gtg.k3, k3, k3 > 0), ("df", df, df > 0),
+                                ("d0", d0, d0 >= 0 and math.isfinite(d0)),
+                                ("thR0", th0, math.isfinite(th0))):
+            if not (ok and math.isfinite(value)):
+                why.append(f"{name} = {value:g}")
+        if why:
+            failed.append((e, why))
+        out.append((d0, th0, df, vm, k2, k3))
+    if not failed:
+        return out, None
+    e, why = failed[0]
+    return out, {"entries": len(failed), "of": len(entries), "first_seed": e.seed,
+                 "failed": why,
+                 "hypotheses": f"{gtg.vmax} > 0, {gtg.k2} > 0, {gtg.k3} > 0, df > 0, "
+                               "d0 >= 0 finite, thR0 finite"}
+
+
 def go_to_goal_bound(d0: float, th0: float, df: float, vmax: float, k2: float,
                      k3: float, grid: int = THETA_GRID) -> tuple[float, float]:
     """Certified time for d to fall from d0 to df under eqs. (6)-(7).
@@ -401,7 +462,11 @@ def go_to_goal_bound(d0: float, th0: float, df: float, vmax: float, k2: float,
     -------
     (bound [s], th* [rad]) minimising t*(th*) + (ln(d0/df) + d0 - df)/(vmax cos^2 th*)
     over a grid of th* in (0, pi/2); every grid value is itself a valid bound.
+
+    Raises ValueError when the hypotheses fail (vmax, k2, k3, df > 0; d0, th0 finite):
+    the bound is then not a bound.
     """
+    _check_hypotheses(d0, th0, df, vmax, k2, k3)
     if d0 <= df:
         return 0.0, 0.0
     L = math.log(d0 / df) + d0 - df
@@ -416,6 +481,16 @@ def go_to_goal_bound(d0: float, th0: float, df: float, vmax: float, k2: float,
     return float(total[i]) * (1 + BOUND_MARGIN), float(ths[i])
 
 
+def _check_hypotheses(d0, th0, df, vmax, k2, k3) -> None:
+    bad = [f"{n} = {v!r}" for n, v, ok in
+           (("vmax", vmax, vmax > 0), ("k2", k2, k2 > 0), ("k3", k3, k3 > 0),
+            ("df", df, df > 0), ("d0", d0, d0 >= 0), ("th0", th0, True))
+           if not (ok and math.isfinite(v))]
+    if bad:
+        raise ValueError("the go-to-goal bound needs vmax > 0, k2 > 0, k3 > 0, df > 0 "
+                         "and finite d0 >= 0, th0: " + ", ".join(bad))
+
+
 def _log_sinh(x):
     x = np.asarray(x, float)
     return np.where(x > 20, x - math.log(2), np.log(np.sinh(np.minimum(x, 20)) + 1e-300))
@@ -427,7 +502,9 @@ def go_to_goal_exact(d0: float, th0: float, df: float, vmax: float, k2: float,
 
     sinh(k3 thR(t)) = sinh(k3 thR(0)) exp(-k2 k3 t), and
     ln d(t) + d(t) = ln d0 + d0 - vmax int_0^t cos^2 thR(s) ds.
+    Raises ValueError when the hypotheses of :func:`go_to_goal_bound` fail.
     """
+    _check_hypotheses(d0, th0, df, vmax, k2, k3)
     if d0 <= df:
         return 0.0
     L = math.log(d0 / df) + d0 - df
@@ -459,7 +536,9 @@ def paper_bound(d0: float, th0: float, df: float, vmax: float, k2: float, k3: fl
     theta_a to theta_b, ln(theta_a/theta_b)/(k2 k3); Delta t2 = eq. (8) from d0 to df
     with cos^2 thR = 1 - eps2, eps2 = 1 - cos^2(theta_b).  (The exponential phase is an
     approximation from below -- tanh(x) <= x -- so this is an estimate, not a bound.)
+    Raises ValueError when the hypotheses of :func:`go_to_goal_bound` fail.
     """
+    _check_hypotheses(d0, th0, df, vmax, k2, k3)
     a0 = abs(th0)
     eps1 = 1 - math.tanh(k3 * theta_a)
     eps2 = 1 - math.cos(theta_b) ** 2
@@ -646,18 +725,25 @@ def _forms(F: sympy.Expr) -> list[sympy.Expr]:
 
 
 def prove_rate(F: sympy.Expr, H: sympy.Expr, box: Mapping[sympy.Symbol, tuple[float, float]],
-               *, max_boxes: int = MAX_BOXES, deadline: float | None = None
-               ) -> tuple[bool, int, str]:
+               *, max_boxes: int = MAX_BOXES, deadline: float | None = None,
+               equivalent: Sequence[sympy.Expr] = ()) -> tuple[bool, int, str]:
     """Prove F <= 0 on the part of ``box`` where H > 0, by interval branch and bound.
 
     Returns (proven, boxes examined, reason when not proven).  A box is settled when
     the enclosure of F is <= 0 or that of H is <= 0; otherwise its centre is checked
     (F > 0 and H > 0 there: a counterexample) and it is bisected along its widest
-    side relative to the original box.
+    side relative to the original box.  ``equivalent`` : other forms of F (equal to it
+    identically, e.g. before expansion); the smallest upper bound of all is used.
+    Variables are bisected in the order of ``box`` (give it sorted: the order decides
+    ties).
     """
     syms = list(box)
     width0 = {s: max(box[s][1] - box[s][0], 1e-300) for s in syms}
-    forms = _forms(F)
+    forms = _forms(F) + [f for f in equivalent if f != F]
+    try:
+        return _prove_batched(forms, H, syms, box, max_boxes, deadline)
+    except UnsupportedExpression:
+        pass                      # a function verify.interval does not know: mpmath.iv
     f_num = sympy.lambdify(syms, F, modules=[NUMPY_FUNCTIONS, "numpy"])
     h_num = sympy.lambdify(syms, H, modules=[NUMPY_FUNCTIONS, "numpy"])
     stack = [dict(box)]
@@ -692,6 +778,70 @@ def prove_rate(F: sympy.Expr, H: sympy.Expr, box: Mapping[sympy.Symbol, tuple[fl
         m = 0.5 * (lo + hi)
         stack.append({**b, s_split: (lo, m)})
         stack.append({**b, s_split: (m, hi)})
+    return True, n, ""
+
+
+def _prove_batched(forms: Sequence[sympy.Expr], H: sympy.Expr, syms: Sequence[sympy.Symbol],
+                   box: Mapping[sympy.Symbol, tuple[float, float]], max_boxes: int,
+                   deadline: float | None) -> tuple[bool, int, str]:
+    """:func:`prove_rate` with :mod:`verify.interval` (outward rounding, vectorised):
+    all pending boxes are examined together, generation after generation (children
+    in a fixed order), so the outcome and the count of boxes are deterministic.
+
+    Raises UnsupportedExpression when a form has a construct verify.interval lacks.
+    """
+    progs = [compile_program(f, syms) for f in forms]
+    prog_h = compile_program(H, syms)
+    lo = np.array([[float(box[s][0]) for s in syms]])
+    hi = np.array([[float(box[s][1]) for s in syms]])
+    width0 = np.maximum(hi[0] - lo[0], 1e-300)
+    n = 0
+    while len(lo):
+        if n >= max_boxes:
+            return False, n, f"budget of {max_boxes} boxes exhausted"
+        if deadline is not None and time.perf_counter() > deadline:
+            return False, n, "time budget exhausted"
+        take = min(len(lo), max_boxes - n)
+        L, U, lo, hi = lo[:take], hi[:take], lo[take:], hi[take:]
+        n += take
+        with np.errstate(all="ignore"):
+            _, h_hi = prog_h.interval(L, U)
+            f_hi = np.min(np.stack([p.interval(L, U)[1] for p in progs]), axis=0)
+            open_ = ~((h_hi <= 0) | (f_hi <= 0))
+        # A bound that is 0 up to outward rounding (e.g. 1/2 - x at the edge x = 1/2
+        # of a box): mpmath.iv, which keeps exact results exact, may settle it.
+        for i in np.flatnonzero(open_ & ((np.abs(h_hi) <= NEAR_ZERO) |
+                                         (np.abs(f_hi) <= NEAR_ZERO))):
+            env = {s: iv.mpf([L[i, c], U[i, c]]) for c, s in enumerate(syms)}
+            try:
+                if interval_eval(H, env).b <= 0 or \
+                        min(interval_eval(f, env).b for f in forms) <= 0:
+                    open_[i] = False
+            except (NotImplementedError, ZeroDivisionError, TypeError, KeyError):
+                pass
+        with np.errstate(all="ignore"):
+            L, U = L[open_], U[open_]
+            if not len(L):
+                continue
+            mid = 0.5 * (L + U)
+            fm = np.broadcast_to(progs[0].numeric(mid), (len(mid),))
+            hm = np.broadcast_to(prog_h.numeric(mid), (len(mid),))
+        bad = np.flatnonzero((hm > 0) & (fm > 0))
+        if bad.size:
+            at = mid[bad[0]]
+            return False, n, ("counterexample at "
+                              + ", ".join(f"{s}={v:.6g}" for s, v in zip(syms, at)))
+        j = np.argmax((U - L) / width0, axis=1)
+        rows = np.arange(len(L))
+        a, b = L[rows, j], U[rows, j]
+        if np.any(b - a <= 1e-12 * np.maximum(1.0, np.maximum(np.abs(a), np.abs(b)))):
+            return False, n, "boxes too small (the inequality is tight somewhere)"
+        m = 0.5 * (a + b)
+        U1, L2 = U.copy(), L.copy()
+        U1[rows, j] = m
+        L2[rows, j] = m
+        lo = np.concatenate([lo, L, L2])
+        hi = np.concatenate([hi, U1, U])
     return True, n, ""
 
 
@@ -776,7 +926,7 @@ def _box_for(a: HybridAutomaton, options: ConvergenceOptions, syms: set,
             values[n] = np.array([e.registers[i] for e in entries])
         for i, n in enumerate(a.parameter_names):
             values[n] = np.array([e.parameters[i] for e in entries])
-    for s in syms:
+    for s in sorted(syms, key=lambda u: u.name):
         n = s.name
         if n in declared:
             box[s] = declared[n]
@@ -822,26 +972,35 @@ def _rate_bounds(a: HybridAutomaton, options: ConvergenceOptions, entries, obs,
     q = a.mode(options.mode)
     if TIME in g.free_symbols or any(TIME in a.expand(f).free_symbols for f in q.flow):
         return None, {"reason": "the flow or target depends on t"}, False
-    results = []
+    results: list = []
+    jobs = []
     for label, W, level in _candidates(a, options.mode, g):
-        Wdot = sympy.expand(_lie(a, options.mode, W))
-        syms = (Wdot.free_symbols | W.free_symbols | level.free_symbols) - {TIME}
+        Wdot_raw = _lie(a, options.mode, W)
+        Wdot = sympy.expand(Wdot_raw)
+        # Sorted by name: a set's order follows the string hash (PYTHONHASHSEED) and
+        # would decide which random numbers go to which variable, and the order of
+        # bisection, so the verdict would change from one interpreter to the next.
+        syms = sorted((Wdot.free_symbols | W.free_symbols | level.free_symbols) - {TIME},
+                      key=lambda u: u.name)
         box, source = _box_for(a, options, syms, entries, obs)
-        if set(box) != syms:
-            missing = sorted(s.name for s in syms - set(box))
+        if set(box) != set(syms):
+            missing = sorted(s.name for s in set(syms) - set(box))
             results.append({"function": label, "proven": False,
                             "reason": f"no range for {missing}"})
             continue
         H = W - level                                  # > 0: target not reached
-        syml = list(box)
-        env = {s: iv.mpf(list(v)) for s, v in box.items()}
+        syml = list(syms)
+        env = {s: iv.mpf(list(box[s])) for s in syml}
         try:
             level_positive = bool(interval_eval(level, env).a > 0)
         except (NotImplementedError, ZeroDivisionError):
             level_positive = False
-        kinds = [("linear", lambda c: Wdot + c)]
+        # Each inequality in the expanded form and as derived (products of factors
+        # such as (v - vref)*(-k*(v - vref)) enclose far tighter than expanded sums).
+        kinds = [("linear", lambda c, Wdot=Wdot, Wr=Wdot_raw: (Wdot + c, [Wr + c]))]
         if level_positive:
-            kinds.append(("exponential", lambda al: Wdot + al * W))
+            kinds.append(("exponential", lambda al, Wdot=Wdot, W=W, Wr=Wdot_raw:
+                          (Wdot + al * W, [Wr + al * W])))
         rng = np.random.default_rng(0)
         pts = [rng.uniform(box[s][0], box[s][1], RATE_SAMPLES) for s in syml]
         f_w = sympy.lambdify(syml, W, modules=[NUMPY_FUNCTIONS, "numpy"])
@@ -851,35 +1010,50 @@ def _rate_bounds(a: HybridAutomaton, options: ConvergenceOptions, entries, obs,
             wv = np.broadcast_to(np.asarray(f_w(*pts), float), (RATE_SAMPLES,))
             lv = np.broadcast_to(np.asarray(f_l(*pts), float), (RATE_SAMPLES,))
             wdv = np.broadcast_to(np.asarray(f_wd(*pts), float), (RATE_SAMPLES,))
-        region = (wv - lv > 0) & np.isfinite(wdv)
+            region = (wv - lv > 0) & np.isfinite(wdv)
         common = {"function": label, "W": W, "Wfn": f_w, "Lfn": f_l, "syms": syml,
-                  "box": {s.name: list(v) for s, v in box.items()}, "box_source": source}
+                  "box": {s.name: list(box[s]) for s in syml}, "box_source": source}
         for kind, make in kinds:
             if not region.any():
                 continue
-            if kind == "linear":
-                est = float(np.min(-wdv[region]))
-            else:
-                est = float(np.min(-wdv[region] / wv[region]))
-            if not est > 0:
+            with np.errstate(all="ignore"):
+                if kind == "linear":
+                    est = float(np.min(-wdv[region]))
+                else:
+                    est = float(np.min(-wdv[region] / wv[region]))
+            if not (est > 0 and math.isfinite(est)):
                 results.append({"function": label, "kind": kind, "proven": False,
-                                "rate": est, "reason": "sampled rate not negative"})
+                                "rate": est if math.isfinite(est) else None,
+                                "reason": "sampled rate not negative"})
                 continue
-            done, boxes, why = False, 0, ""
-            for frac in RATE_FRACTIONS:
-                rate = est * frac
-                ok, boxes, why = prove_rate(make(sympy.Float(rate)), H, box,
-                                            deadline=deadline)
-                if ok:
-                    results.append({**common, "kind": kind, "rate": rate,
-                                    "proven": True, "boxes": boxes})
-                    done = True
-                    break
-                if "budget" in why:
-                    break          # a smaller rate would not be cheaper to prove
-            if not done:
-                results.append({**common, "kind": kind, "rate": est * RATE_FRACTIONS[0],
-                                "proven": False, "boxes": boxes, "reason": why})
+            jobs.append((kind, est, make, H, {s: box[s] for s in syml}, common))
+    # Exponential rates first (usually cheap to prove and the tighter bound for
+    # exponentially converging modes), then linear ones; one budget of boxes for all
+    # proofs (deterministic, unlike a wall-clock budget).
+    jobs.sort(key=lambda j: j[0] != "exponential")
+    spent = 0
+    for kind, est, make, H, box, common in jobs:
+        done, boxes, why = False, 0, ""
+        for frac in RATE_FRACTIONS:
+            left = MAX_TOTAL_BOXES - spent
+            if left <= 0:
+                why = f"total budget of {MAX_TOTAL_BOXES} boxes for all proofs exhausted"
+                break
+            rate = est * frac
+            F, other = make(sympy.Float(rate))
+            ok, boxes, why = prove_rate(F, H, box, max_boxes=min(MAX_BOXES, left),
+                                        deadline=deadline, equivalent=other)
+            spent += boxes
+            if ok:
+                results.append({**common, "kind": kind, "rate": rate,
+                                "proven": True, "boxes": boxes})
+                done = True
+                break
+            if "budget" in why:
+                break          # a smaller rate would not be cheaper to prove
+        if not done:
+            results.append({**common, "kind": kind, "rate": est * RATE_FRACTIONS[0],
+                            "proven": False, "boxes": boxes, "reason": why})
     usable = [r for r in results if "Wfn" in r]
     if not usable:
         return None, {"candidates": [_clean(r) for r in results]}, False
@@ -930,8 +1104,23 @@ def _in_box(obs: Observation, a: HybridAutomaton, box: Mapping[str, list]) -> bo
 
 def summarize(a: HybridAutomaton, records: Sequence[EntryRecord],
               options: ConvergenceOptions, *, replay=None, seconds: float = 0.0,
-              time_budget: float = 20.0) -> ConvergenceResult:
-    """Observed times of every entry, certified bounds, and the verdict."""
+              time_budget: float = TIME_BUDGET) -> ConvergenceResult:
+    """Observed times of every entry, certified bounds, and the verdict.
+
+    Floating-point warnings (overflow, log of a negative number in a user's
+    expression, ...) are not printed: every such value is handled (nan/inf are
+    reported as such, never used as a bound).
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        with np.errstate(all="ignore"):
+            return _summarize(a, records, options, replay=replay, seconds=seconds,
+                              time_budget=time_budget)
+
+
+def _summarize(a: HybridAutomaton, records: Sequence[EntryRecord],
+               options: ConvergenceOptions, *, replay=None, seconds: float = 0.0,
+               time_budget: float = TIME_BUDGET) -> ConvergenceResult:
     t0 = time.perf_counter()
     entries = [e for r in records for e in r.entries]
     obs = observe_times(a, entries, options)
@@ -947,22 +1136,20 @@ def summarize(a: HybridAutomaton, records: Sequence[EntryRecord],
     gtg_info = rate_info = None
     method = "re-simulation of every entry with the mode held (exact event location)"
     gtg = detect_go_to_goal(a, options)
+    gtg_rejected = None
+    gtg_values = []
     if gtg is not None and entries:
+        gtg_values, gtg_rejected = _go_to_goal_inputs(a, gtg, entries)
+    if gtg is not None and entries and gtg_rejected is None:
         bounds, exact, paper, paper_parts = [], [], [], []
         d0s = []
-        for e in entries:
-            pv = dict(zip(a.parameter_names, e.parameters))
-            t_ = np.zeros(1)
-            X, R, Pm = e.x.reshape(-1, 1), e.registers.reshape(-1, 1), \
-                e.parameters.reshape(-1, 1)
-            d0 = float(gtg.distance(t_, X, R, Pm)[0])
-            th0 = float(gtg.heading(t_, X, R, Pm)[0])
-            df = float(a.substitute_parameters(gtg.target_expr).subs(
-                {symbol(k): v for k, v in pv.items()}))
-            vm, k2, k3 = pv[gtg.vmax], pv[gtg.k2], pv[gtg.k3]
+        for d0, th0, df, vm, k2, k3 in gtg_values:
             b, _ = go_to_goal_bound(d0, th0, df, vm, k2, k3)
             bounds.append(b)
-            exact.append(go_to_goal_exact(d0, th0, df, vm, k2, k3))
+            try:
+                exact.append(go_to_goal_exact(d0, th0, df, vm, k2, k3))
+            except (ArithmeticError, ValueError, RuntimeError):
+                exact.append(math.nan)
             pb, parts = paper_bound(d0, th0, df, vm, k2, k3)
             paper.append(pb)
             paper_parts.append(parts)
@@ -979,7 +1166,9 @@ def summarize(a: HybridAutomaton, records: Sequence[EntryRecord],
         paper_eps = {**paper_parts[slowest], "entry": "the slowest observed entry"}
         dmax = max(d0s, key=lambda v: v[0])
         a_priori, _ = go_to_goal_bound(dmax[0], math.pi, *dmax[1:])
-        gtg_info = {"identities": gtg.text, "paper_bound_max": max(paper),
+        finite_paper = [p for p in paper if math.isfinite(p)]
+        gtg_info = {"identities": gtg.text,
+                    "paper_bound_max": max(finite_paper) if finite_paper else None,
                     "paper_epsilons": paper_eps, "entries_over_paper_bound": over_paper,
                     "exact_max": max((x for x in exact if math.isfinite(x)), default=None),
                     "observed_vs_exact_max_error": max(errs) if errs else None,
@@ -1054,7 +1243,7 @@ def summarize(a: HybridAutomaton, records: Sequence[EntryRecord],
     reached_t = [t for t in times if t is not None]
     observed_max = max(reached_t) if reached_t else None
     text = _explain(options, entries, times, bound, kind, observed_max, in_situ,
-                    gtg_info, rate_info, violations, unreached, verdict)
+                    gtg_info, rate_info, violations, unreached, verdict, gtg_rejected)
     if above:
         cleared = len(above) - sum(v[3].startswith("observed time above") for v in violations)
         text += (f" {len(above)} observed time(s) above their bound with the file's "
@@ -1065,7 +1254,10 @@ def summarize(a: HybridAutomaton, records: Sequence[EntryRecord],
         bound_kind=kind, observed_max=observed_max, entries=len(entries),
         reached=len(reached_t), samples=len(records), method=method, worst=worst,
         a_priori_bound=(gtg_info or {}).get("a_priori", {}).get("bound"),
-        in_situ=in_situ, go_to_goal=gtg_info,
+        in_situ=in_situ,
+        go_to_goal=(gtg_info if gtg_info else
+                    {"used": False, "hypotheses_failed": gtg_rejected} if gtg_rejected
+                    else None),
         rate=_jsonable(rate_info) if rate_info else None, explanation=text,
         seconds=seconds + time.perf_counter() - t0)
 
@@ -1089,51 +1281,78 @@ def _count(items) -> dict:
     return out
 
 
+def _num(x, spec: str = ".6g") -> str:
+    """A number for the explanation: "n/a" for None, "inf"/"nan" spelled out."""
+    if x is None:
+        return "n/a"
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return format(x, spec)
+
+
 def _explain(options, entries, times, bound, kind, observed_max, in_situ, gtg, rate,
-             violations, unreached, verdict) -> str:
+             violations, unreached, verdict, gtg_rejected=None) -> str:
     if not entries:
-        return (f"No run entered mode {options.mode} within {options.horizon:g} s: "
-                f"nothing to bound.")
+        return (f"No run entered mode {options.mode} within {_num(options.horizon, 'g')} "
+                f"s: nothing to bound.")
     parts = [f"{len(entries)} entries into {options.mode} over {options.samples} runs; "
              f"each re-simulated with {options.mode} held until {options.target}: "
              f"{len(entries) - unreached} reached it"
-             + (f", max {observed_max:.6g} s" if observed_max is not None else "")
-             + (f", {unreached} not within {options.horizon:g} s" if unreached else "")
+             + (f", max {_num(observed_max)} s" if observed_max is not None else "")
+             + (f", {unreached} not within {_num(options.horizon, 'g')} s" if unreached
+                else "")
              + "."]
-    parts.append(f"In the runs themselves {in_situ['reached_before_leaving']} reached "
-                 f"the target before leaving {options.mode}, {in_situ['left_first']} "
-                 f"left first ({in_situ['left_by']}).")
-    if gtg:
-        eps = gtg["paper_epsilons"]
+    parts.append(f"In the runs themselves {in_situ.get('reached_before_leaving', 0)} "
+                 f"reached the target before leaving {options.mode}, "
+                 f"{in_situ.get('left_first', 0)} left first "
+                 f"({in_situ.get('left_by', {})}).")
+    if gtg_rejected:
         parts.append(
-            f"Go-to-goal: {gtg['identities']}. Certified per-entry bound (the paper's "
-            f"Delta t1 + Delta t2 made rigorous: exact thR(t) from sinh(k3 thR(t)) = "
-            f"sinh(k3 thR(0)) exp(-k2 k3 t), then eq. (7) with cos^2 thR >= cos^2 th*), "
-            f"max {bound:.6g} s; a priori over |thR(0)| <= pi and d0 <= "
-            f"{gtg['a_priori']['d0_max']:.4g}: {gtg['a_priori']['bound']:.6g} s. The "
-            f"paper's own estimate (eps1 = 1 - tanh(k3*10deg) = {eps['eps1']:.3g}, "
-            f"exponential phase to 1deg, eps2 = 1 - cos^2(1deg) = {eps['eps2']:.2g}) is "
-            f"max {gtg['paper_bound_max']:.6g} s and is below the observed time for "
-            f"{gtg['entries_over_paper_bound']} entries. Exact solution vs simulation: "
-            f"max difference "
-            + (f"{gtg['observed_vs_exact_max_error']:.2g} s."
-               if gtg["observed_vs_exact_max_error"] is not None else "n/a."))
-    elif rate and "used" in rate:
+            f"Go-to-goal identities hold, but the certificate was not used: its "
+            f"hypotheses ({gtg_rejected['hypotheses']}) fail for "
+            f"{gtg_rejected['entries']} of {gtg_rejected['of']} entries (e.g. run seed "
+            f"{gtg_rejected['first_seed']}: {', '.join(gtg_rejected['failed'])}).")
+    if gtg:
+        eps = gtg.get("paper_epsilons") or {}
+        apr = gtg.get("a_priori") or {}
+        err = gtg.get("observed_vs_exact_max_error")
+        parts.append(
+            f"Go-to-goal: {gtg.get('identities', '')}. Certified per-entry bound (the "
+            f"paper's Delta t1 + Delta t2 made rigorous: exact thR(t) from sinh(k3 "
+            f"thR(t)) = sinh(k3 thR(0)) exp(-k2 k3 t), then eq. (7) with cos^2 thR >= "
+            f"cos^2 th*), max {_num(bound)} s; a priori over |thR(0)| <= pi and d0 <= "
+            f"{_num(apr.get('d0_max'), '.4g')}: {_num(apr.get('bound'))} s. The "
+            f"paper's own estimate (eps1 = 1 - tanh(k3*10deg) = "
+            f"{_num(eps.get('eps1'), '.3g')}, exponential phase to 1deg, eps2 = 1 - "
+            f"cos^2(1deg) = {_num(eps.get('eps2'), '.2g')}) is max "
+            f"{_num(gtg.get('paper_bound_max'))} s and is below the observed time for "
+            f"{gtg.get('entries_over_paper_bound', 0)} entries. Exact solution vs "
+            f"simulation: max difference "
+            + (f"{_num(err, '.2g')} s." if err is not None else "n/a."))
+    elif rate and rate.get("used"):
         u = rate["used"][0]
-        parts.append(f"Rate inequality on {u['function']} ({u['kind']}, rate "
-                     f"{u['rate']:.4g}) on the box {u['box']} ({u['box_source']}): "
-                     + ("proven by interval branch and bound" if u["proven"] else
+        parts.append(f"Rate inequality on {u.get('function')} ({u.get('kind')}, rate "
+                     f"{_num(u.get('rate'), '.4g')}) on the box {u.get('box')} "
+                     f"({u.get('box_source')}): "
+                     + ("proven by interval branch and bound" if u.get("proven") else
                         f"unproven estimate ({u.get('reason', '')})")
-                     + (f"; bound max {bound:.6g} s" if bound is not None else "") + ".")
+                     + (f"; bound max {_num(bound)} s" if bound is not None else "") + ".")
         if rate.get("entries_outside_box"):
             parts.append(f"{rate['entries_outside_box']} entries left the proof box: "
                          f"not covered.")
     else:
-        parts.append("No bound could be derived" + (f" ({rate})" if rate else "") + ".")
+        parts.append("No bound could be derived" + (f" ({_jsonable(rate)})" if rate else "")
+                     + ".")
     if violations:
         e, t_, b, why = violations[0]
-        parts.append(f"Violation: run seed {e.seed}, entry at t={e.t:.6g} s: {why} "
-                     f"({t_:.6g} s > {b:.6g} s).")
+        parts.append(f"Violation: run seed {e.seed}, entry at t={_num(e.t)} s: {why} "
+                     f"({_num(t_)} s > {_num(b)} s).")
     elif verdict == "pass":
         parts.append("No observed time exceeds its certified bound.")
     return " ".join(parts)

@@ -6,7 +6,11 @@ For every listed mode q with candidate V_q, along every run:
    V_q is evaluated on the simulator's dense output (``per_step`` points per step)
    and a violation is a rise above the running minimum by more than
    ``tol(V) = rtol * (1 + |V|) + atol`` (defaults :data:`RTOL_CHECK`,
-   :data:`ATOL_CHECK`);
+   :data:`ATOL_CHECK`); at the same points V-dot = dV/dt + grad V . f (derived
+   symbolically, :func:`lyapunov_rate`) is evaluated too, since V may rise and fall
+   back between samples: a point where it is > 0 beyond rounding (outward-rounded
+   interval arithmetic at the exact point, :meth:`RateFunctions.certify`) is a
+   decrease violation;
 2. **switch-in** -- at each switch into q (every jump whose target is q, and the start
    of the run when q is the initial mode), V_q(t_k) <= max(V_q(t_{k-1}), relax) + tol,
    t_{k-1} the previous switch into q (DESIGN.md's relaxation; relax = 0 is Branicky's
@@ -28,15 +32,20 @@ on violations, the bound on "violation or incomplete".  Under sequential testing
 from __future__ import annotations
 
 __all__ = ["MLFOptions", "Violation", "MLFRun", "MLFResult", "MLFConsumer", "check_batch",
-           "check_run", "summarize", "RTOL_CHECK", "ATOL_CHECK", "PER_STEP"]
+           "check_run", "summarize", "RTOL_CHECK", "ATOL_CHECK", "PER_STEP",
+           "lyapunov_rate", "rate_functions", "RateFunctions"]
 
+import functools
 from collections import Counter
-from dataclasses import dataclass, field
-from typing import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Callable, Sequence
 
 import numpy as np
+import sympy
 
-from hybrid import BatchResult, CompiledAutomaton, Status, Trace
+from hybrid import BatchResult, CompiledAutomaton, HybridAutomaton, Status, Trace, \
+    compile_automaton
+from hybrid.model import TIME, symbol
 from hybrid.trace import RowsAt
 
 from .stats import SPRT, SPRTDecision, clopper_pearson_upper, sprt_decide
@@ -56,7 +65,9 @@ class MLFOptions:
     modes : names of the modes whose V is checked; samples : runs; horizon : s;
     seed : first run seed; confidence : level of the Clopper-Pearson bound;
     relax : delta of the relaxed switch-in condition; rtol, atol : tolerances of the
-    tests; per_step : dense-output points per step; sprt : sequential test or None.
+    tests; per_step : dense-output points per step; sprt : sequential test or None;
+    vdot : also test V-dot = dV/dt along the flow at every sample (a point where it is
+    > 0 for certain is a decrease violation).
     """
 
     modes: tuple[str, ...]
@@ -69,6 +80,7 @@ class MLFOptions:
     atol: float = ATOL_CHECK
     per_step: int = PER_STEP
     sprt: SPRT | None = None
+    vdot: bool = True
 
 
 @dataclass(frozen=True)
@@ -80,6 +92,9 @@ class Violation:
     "non_finite" (V not a finite number); t, value : where and what V was;
     t_reference, reference : the value it is compared with (running minimum, or the
     previous switch-in value); limit : the largest allowed value there.
+    rate : for a decrease violation found on V-dot (the time derivative of V along the
+    mode's flow, positive at a sample point), its value there (value, reference and
+    limit are then V at that point); certified_by : how V-dot > 0 was made certain.
     """
 
     seed: int | None
@@ -91,13 +106,22 @@ class Violation:
     t_reference: float
     reference: float
     limit: float
+    rate: float | None = None
+    certified_by: str = ""
 
     def to_dict(self) -> dict:
-        return {"seed": self.seed, "mode": self.mode, "kind": self.kind, "t": self.t,
-                "value": self.value, "t_reference": self.t_reference,
-                "reference": self.reference, "limit": self.limit}
+        out = {"seed": self.seed, "mode": self.mode, "kind": self.kind, "t": self.t,
+               "value": self.value, "t_reference": self.t_reference,
+               "reference": self.reference, "limit": self.limit}
+        if self.rate is not None:
+            out.update(test="vdot", vdot=self.rate, certified_by=self.certified_by)
+        return out
 
     def describe(self) -> str:
+        if self.rate is not None:
+            return (f"V_{self.mode}' = grad V . f = {self.rate:.6g} > 0 at t={self.t:.6g} s "
+                    f"(V_{self.mode} = {self.value:.6g}; V-dot > 0 {self.certified_by}): "
+                    f"V_{self.mode} increases there while {self.mode} is active")
         if self.kind == "decrease":
             return (f"V_{self.mode} rose while {self.mode} was active: "
                     f"{self.reference:.6g} at t={self.t_reference:.6g} s, "
@@ -111,7 +135,8 @@ class Violation:
 
 @dataclass(frozen=True)
 class MLFRun:
-    """Per-run record: status, the first violation (or None), counts checked."""
+    """Per-run record: status, the first violation (or None), counts checked (switch-ins,
+    sample points where V was tested, sample points where V-dot was tested too)."""
 
     seed: int | None
     run: int
@@ -121,6 +146,7 @@ class MLFRun:
     violation: Violation | None
     switch_ins: int
     points: int
+    vdot_points: int = 0
 
     @property
     def complete(self) -> bool:
@@ -129,6 +155,180 @@ class MLFRun:
 
 def _tol(v: np.ndarray, rtol: float, atol: float) -> np.ndarray:
     return rtol * (1.0 + np.abs(v)) + atol
+
+
+# ------------------------------------------------------------------ V-dot
+#: Digits of the two mpmath re-evaluations of V-dot used where the interval enclosure
+#: at a point is not finite (e.g. a function the interval evaluator widens a lot).
+MP_DIGITS = (50, 100)
+#: Most candidate points per run re-evaluated with mpmath (after the interval test).
+MP_MAX_POINTS = 8
+
+
+def lyapunov_rate(a: HybridAutomaton, mode: str
+                  ) -> tuple[sympy.Expr, list[tuple[sympy.Symbol, sympy.Expr]]] | None:
+    """V_mode' = dV/dt + grad V . f along ``mode``'s flow, lets kept as symbols.
+
+    Returns (V-dot, definitions) where the definitions give, in let order, the time
+    derivative of every let V depends on (a symbol ``__vdot_<let>`` each, chain rule
+    through earlier lets), so that nested lets never blow up into a tree; None when
+    the mode has no candidate.  Registers and parameters are constant along a flow.
+    """
+    m = a.mode(mode)
+    if m.lyapunov is None:
+        return None
+    state = [symbol(s) for s in a.state]
+    flow = list(m.flow)
+    lets = [(symbol(n), e) for n, e in a.lets]
+    index = {s: k for k, (s, _) in enumerate(lets)}
+    need: set = set()
+    stack = [x for x in m.lyapunov.free_symbols if x in index]
+    while stack:
+        x = stack.pop()
+        if x not in need:
+            need.add(x)
+            stack += [u for u in lets[index[x]][1].free_symbols if u in index]
+    dots: dict = {}
+
+    def rate(expr):
+        out = sympy.diff(expr, TIME) + sum((sympy.diff(expr, x) * f
+                                            for x, f in zip(state, flow)), sympy.S.Zero)
+        for L in sorted(expr.free_symbols & set(dots), key=lambda u: index[u]):
+            out += sympy.diff(expr, L) * dots[L]
+        return out
+
+    defs = []
+    for L, definition in lets:
+        if L not in need:
+            continue
+        d = symbol(f"__vdot_{L.name}")
+        defs.append((d, rate(definition)))
+        dots[L] = d
+    return rate(m.lyapunov), defs
+
+
+@dataclass(frozen=True)
+class RateFunctions:
+    """V-dot of one mode: a compiled batch function, an interval program, or why not.
+
+    numeric : ``(t, X, R, P) -> (k,)`` (see :mod:`hybrid.compile`), or None;
+    program : :class:`verify.interval.Program` over (t, state, registers, parameters),
+    or None; reason : why one of them is missing ("" when both are there).
+    """
+
+    numeric: Callable | None
+    program: object | None
+    reason: str = ""
+
+    def certify(self, t: np.ndarray, X: np.ndarray, R: np.ndarray, P: np.ndarray
+                ) -> tuple[np.ndarray, list[str]]:
+        """Which points (rows; X (k, d), R (k, m), P (k, p)) have V-dot > 0 for certain.
+
+        First the outward-rounded interval enclosure of V-dot at the exact point (lower
+        bound > 0: certain); where the enclosure is not finite, V-dot evaluated with
+        mpmath at :data:`MP_DIGITS` digits, certain when both are > 0 and agree to 1e-8
+        (at most :data:`MP_MAX_POINTS` points).  Returns (bool (k,), how per point).
+        """
+        k = len(t)
+        ok = np.zeros(k, bool)
+        how = [""] * k
+        if self.program is None or k == 0:
+            return ok, how
+        cols = [np.asarray(t, float).reshape(k, 1)]
+        for part in (X, R, P):
+            part = np.asarray(part, float)
+            cols.append(part.reshape(k, part.size // k))
+        pts = np.concatenate(cols, axis=1)
+        with np.errstate(all="ignore"):
+            lo, hi = self.program.interval(pts, pts)
+        good = lo > 0
+        ok |= good
+        for i in np.flatnonzero(good):
+            how[i] = "certified by interval arithmetic with outward rounding"
+        rest = np.flatnonzero(~good & ~(np.isfinite(lo) & np.isfinite(hi)))
+        for i in rest[:MP_MAX_POINTS]:
+            vals = []
+            for dps in MP_DIGITS:
+                try:
+                    v = self.program.mp([float(x) for x in pts[i]], dps=dps)
+                except Exception:  # noqa: BLE001 - no value: not certain
+                    v = None
+                vals.append(v)
+            if all(v is not None and v > 0 for v in vals) and \
+                    abs(vals[0] - vals[1]) <= 1e-8 * abs(vals[1]):
+                ok[i] = True
+                how[i] = (f"re-evaluated with mpmath at {MP_DIGITS[0]} and "
+                          f"{MP_DIGITS[1]} digits")
+        return ok, how
+
+
+#: Rate functions per automaton (kept with the automaton: compared by identity).
+_RATE_CACHE: list[tuple[HybridAutomaton, dict[str, RateFunctions]]] = []
+
+
+def rate_functions(compiled: CompiledAutomaton, mode: str) -> RateFunctions:
+    """V-dot of ``mode`` compiled (cached per automaton and mode)."""
+    a = compiled.automaton
+    for auto, table in _RATE_CACHE:
+        if auto is a:
+            break
+    else:
+        table = {}
+        _RATE_CACHE.append((a, table))
+        del _RATE_CACHE[:-4]
+    if mode not in table:
+        table[mode] = _build_rate(a, mode)
+    return table[mode]
+
+
+def _build_rate(a: HybridAutomaton, mode: str) -> RateFunctions:
+    try:
+        built = lyapunov_rate(a, mode)
+    except Exception as exc:  # noqa: BLE001 - sympy cannot differentiate: no V-dot
+        return RateFunctions(None, None, f"V-dot not derived: {exc}")
+    if built is None:
+        return RateFunctions(None, None, "no candidate")
+    vdot, defs = built
+    # d/dx of sign/Heaviside: 0 away from the jump (at the jump V itself jumps, which
+    # the test on V sees).
+    def smooth(e):
+        return e.replace(sympy.DiracDelta, lambda *args: sympy.S.Zero)
+    vdot, defs = smooth(vdot), [(d, smooth(e)) for d, e in defs]
+    if vdot.has(sympy.Derivative) or vdot.has(sympy.Subs) or \
+            any(e.has(sympy.Derivative) or e.has(sympy.Subs) for _, e in defs):
+        return RateFunctions(None, None, "V is not differentiable symbolically")
+    m = a.mode(mode)
+    # Only the lets V-dot uses (directly or through each other): the compiler
+    # differentiates every let it is given.
+    table = [(symbol(n), e) for n, e in a.lets] + list(defs)
+    index = {x: k for k, (x, _) in enumerate(table)}
+    used: set = set()
+    stack = [x for x in vdot.free_symbols if x in index]
+    while stack:
+        x = stack.pop()
+        if x not in used:
+            used.add(x)
+            stack += [u for u in table[index[x]][1].free_symbols if u in index]
+    derived = replace(a, modes=(replace(m, lyapunov=vdot, invariant=None),),
+                      transitions=(), initial=replace(a.initial, mode=m.name),
+                      lets=tuple((x.name, e) for x, e in table if x in used))
+    try:
+        numeric = compile_automaton(derived).lyapunov[0]
+    except Exception as exc:  # noqa: BLE001 - not compilable: no V-dot test
+        return RateFunctions(None, None, f"V-dot not compiled: {exc}")
+    program, reason = None, ""
+    try:
+        from .interval import compile_program
+        done: dict = {}
+        for x, e in table:
+            if x in used:
+                done[x] = e.xreplace(done)
+        variables = [TIME] + [symbol(n) for n in (*a.state, *a.registers,
+                                                  *a.parameter_names)]
+        program = compile_program(vdot.xreplace(done), variables)
+    except Exception as exc:  # noqa: BLE001 - no rigorous re-evaluation
+        reason = f"V-dot > 0 cannot be certified: {exc}"
+    return RateFunctions(numeric, program, reason)
 
 
 def _mode_points(trace: Trace, mode: str, per_step: int):
@@ -149,32 +349,48 @@ def _mode_points(trace: Trace, mode: str, per_step: int):
 
 
 def _check_mode(compiled: CompiledAutomaton, trace: Trace, mode: str,
-                options: MLFOptions) -> tuple[Violation | None, int, int]:
+                options: MLFOptions) -> tuple[Violation | None, int, int, int]:
     q = compiled.automaton.mode_index(mode)
     fn = compiled.lyapunov[q]
     pts = _mode_points(trace, mode, options.per_step)
     if fn is None or pts is None:
-        return None, 0, 0
+        return None, 0, 0, 0
     t, X, R, ids = pts
     P = np.repeat(np.asarray(trace.parameters, float).reshape(-1, 1), len(t), axis=1)
-    V = np.asarray(fn(t, X, R, P), float)
-    return _first_violation(t, V, ids, mode, trace.seed, trace.index, options)
+    with np.errstate(all="ignore"):
+        V = np.asarray(fn(t, X, R, P), float)
+    rf = rate_functions(compiled, mode) if options.vdot else None
+    vdot = certify = None
+    if rf is not None and rf.numeric is not None and rf.program is not None:
+        with np.errstate(all="ignore"):
+            vdot = np.broadcast_to(np.asarray(rf.numeric(t, X, R, P), float), t.shape)
+        certify = lambda idx: rf.certify(t[idx], X[:, idx].T, R[:, idx].T,  # noqa: E731
+                                         P[:, idx].T)
+    v, n_in, n_pts = _first_violation(t, V, ids, mode, trace.seed, trace.index, options,
+                                      vdot, certify)
+    return v, n_in, n_pts, (n_pts if vdot is not None else 0)
 
 
 def _first_violation(t: np.ndarray, V: np.ndarray, ids: np.ndarray, mode: str,
-                     seed: int | None, run: int, options: MLFOptions
+                     seed: int | None, run: int, options: MLFOptions,
+                     vdot: np.ndarray | None = None,
+                     certify: Callable | None = None
                      ) -> tuple[Violation | None, int, int]:
     """The earliest violation in one run's samples of one mode.
 
     t, V, ids : (k,) times, values of V_mode and segment ids of the samples of every
-    segment in ``mode``, ordered by segment then time.
+    segment in ``mode``, ordered by segment then time.  vdot : (k,) V-dot at the same
+    points, or None; certify : ``indices -> (bool array, how)``, which of the points
+    where the float V-dot is > 0 have V-dot > 0 for certain (the first such point is a
+    decrease violation: V increases there along the flow).
     Returns (violation or None, number of switch-ins, number of samples).
     """
     found: list[Violation] = []
 
-    def violation(kind, i, ref_t, ref, limit):
+    def violation(kind, i, ref_t, ref, limit, rate=None, how=""):
         found.append(Violation(seed, run, mode, kind, float(t[i]),
-                               float(V[i]), float(ref_t), float(ref), float(limit)))
+                               float(V[i]), float(ref_t), float(ref), float(limit),
+                               None if rate is None else float(rate), how))
 
     bad = ~np.isfinite(V)
     if bad.any():
@@ -204,25 +420,46 @@ def _first_violation(t: np.ndarray, V: np.ndarray, ids: np.ndarray, mode: str,
                                               options.rtol, options.atol)
         if np.isfinite(V[cur]) and np.isfinite(ref) and V[cur] > limit:
             violation("switch_in", cur, t[prev], ref, limit)
+    # V-dot > 0 at a sample (between samples V may rise and fall back unseen).
+    if vdot is not None and certify is not None:
+        with np.errstate(invalid="ignore"):
+            cand = np.flatnonzero(np.isfinite(vdot) & (vdot > 0))
+        if found:
+            cand = cand[t[cand] < min(v.t for v in found)]
+        for chunk in (cand[:64], cand[64:]):
+            if not chunk.size:
+                continue
+            ok, how = certify(chunk)
+            ok = np.asarray(ok, bool)
+            if ok.any():
+                j = int(np.argmax(ok))
+                i = int(chunk[j])
+                violation("decrease", i, t[i], V[i], V[i], rate=vdot[i], how=how[j])
+                break
     first = min(found, key=lambda v: v.t) if found else None
     return first, len(entries), len(t)
 
 
 def _suspects(V: np.ndarray, seg: np.ndarray, run: np.ndarray, starts: np.ndarray,
-              n: int, options: MLFOptions) -> np.ndarray:
+              n: int, options: MLFOptions, vdot: np.ndarray | None = None) -> np.ndarray:
     """Runs (n,) bool that may hold a violation; the others certainly hold none.
 
     V, seg, run : (k,) values, segment ids and run ids of the points, ordered by run,
-    segment, time; starts : (g,) first point of each segment.  A run is a suspect when
-    some V is not finite, when the increases of V inside one of its segments add up to
-    more than half the smallest tolerance rtol + atol (a rise above the running
-    minimum is at most that sum, up to rounding far below the factor 1/2), or when a
-    switch-in test fails.  Suspects get the exact test of :func:`_first_violation`.
+    segment, time; starts : (g,) first point of each segment; vdot : (k,) V-dot at the
+    points or None.  A run is a suspect when some V is not finite, when the increases
+    of V inside one of its segments add up to more than half the smallest tolerance
+    rtol + atol (a rise above the running minimum is at most that sum, up to rounding
+    far below the factor 1/2), when a switch-in test fails, or when the float V-dot is
+    > 0 at some point (the exact test only certifies such points).  Suspects get the
+    exact test of :func:`_first_violation`.
     """
     flag = np.zeros(n, bool)
     if not len(V):
         return flag
     flag[run[~np.isfinite(V)]] = True
+    if vdot is not None:
+        with np.errstate(invalid="ignore"):
+            flag[run[np.isfinite(vdot) & (vdot > 0)]] = True
     with np.errstate(invalid="ignore"):
         rise = np.maximum(np.diff(V), 0.0)
     rise[seg[1:] != seg[:-1]] = 0.0
@@ -237,6 +474,13 @@ def _suspects(V: np.ndarray, seg: np.ndarray, run: np.ndarray, starts: np.ndarra
             (V[cur] > ref + _tol(ref, options.rtol, options.atol))
     flag[run[cur[bad]]] = True
     return flag
+
+
+def _certify_rows(rf: RateFunctions, t, X, registers, seg, parameters, point_run,
+                  start: int, idx: np.ndarray):
+    """:meth:`RateFunctions.certify` at points ``start + idx`` of a batch's samples."""
+    g = start + idx
+    return rf.certify(t[g], X[g], registers[seg[g]], parameters[point_run[g]])
 
 
 def check_batch(compiled: CompiledAutomaton, result: BatchResult, options: MLFOptions,
@@ -256,7 +500,7 @@ def check_batch(compiled: CompiledAutomaton, result: BatchResult, options: MLFOp
     tb = result.tables()
     n = len(result)
     run_of_segment = np.repeat(np.arange(n), np.diff(tb.segment_offset))
-    per_run: list[list[tuple[Violation | None, int, int]]] = [[] for _ in range(n)]
+    per_run: list[list[tuple]] = [[] for _ in range(n)]
     names = compiled.automaton.mode_names
     for mode in options.modes:
         q = names.index(mode)
@@ -266,33 +510,47 @@ def check_batch(compiled: CompiledAutomaton, result: BatchResult, options: MLFOp
             continue
         t_q, X, seg_q = tb.sample(options.per_step, segments=in_mode)
         point_run = run_of_segment[seg_q]
-        V = np.asarray(fn(t_q, X.T, RowsAt(tb.segment_registers, seg_q),
-                          RowsAt(tb.parameters, point_run)), float)
+        R_q, P_q = RowsAt(tb.segment_registers, seg_q), RowsAt(tb.parameters, point_run)
+        with np.errstate(all="ignore"):
+            V = np.asarray(fn(t_q, X.T, R_q, P_q), float)
+        rf = rate_functions(compiled, mode) if options.vdot else None
+        vdot = None
+        if rf is not None and rf.numeric is not None and rf.program is not None:
+            with np.errstate(all="ignore"):
+                vdot = np.broadcast_to(np.asarray(rf.numeric(t_q, X.T, R_q, P_q), float),
+                                       t_q.shape)
         bounds = np.searchsorted(point_run, np.arange(n + 1))  # points are in run order
         starts = np.flatnonzero(np.r_[True, seg_q[1:] != seg_q[:-1]]) if len(seg_q) \
             else np.zeros(0, int)
         entries = np.bincount(point_run[starts], minlength=n)
-        suspect = _suspects(V, seg_q, point_run, starts, n, options)
+        suspect = _suspects(V, seg_q, point_run, starts, n, options, vdot)
         for i in range(n):
             a, b = bounds[i], bounds[i + 1]
             if a == b:
                 continue
             if not suspect[i]:
-                per_run[i].append((None, int(entries[i]), int(b - a)))
+                per_run[i].append((None, int(entries[i]), int(b - a),
+                                   int(b - a) if vdot is not None else 0))
                 continue
             seed = None if result.seeds is None else result.seeds[i]
-            per_run[i].append(_first_violation(t_q[a:b], V[a:b], seg_q[a:b], mode, seed,
-                                               offset + i, options))
+            certify = None if vdot is None else functools.partial(
+                _certify_rows, rf, t_q, X, tb.segment_registers, seg_q, tb.parameters,
+                point_run, a)
+            found = _first_violation(t_q[a:b], V[a:b], seg_q[a:b], mode, seed, offset + i,
+                                     options, None if vdot is None else vdot[a:b],
+                                     certify)
+            per_run[i].append((*found, int(b - a) if vdot is not None else 0))
     out = []
     for i in range(n):
-        firsts = [v for v, _, _ in per_run[i] if v is not None]
+        firsts = [r[0] for r in per_run[i] if r[0] is not None]
         first = min(firsts, key=lambda v: v.t) if firsts else None
         out.append(MLFRun(seed=None if result.seeds is None else result.seeds[i],
                           run=offset + i, status=result.status[i].value,
                           message=result.messages[i], t_final=float(result.t[i]),
                           violation=first,
-                          switch_ins=sum(k for _, k, _ in per_run[i]),
-                          points=sum(p for _, _, p in per_run[i])))
+                          switch_ins=sum(r[1] for r in per_run[i]),
+                          points=sum(r[2] for r in per_run[i]),
+                          vdot_points=sum(r[3] for r in per_run[i])))
     return out
 
 
@@ -312,17 +570,18 @@ def check_run(compiled: CompiledAutomaton, trace: Trace, options: MLFOptions) ->
     MLFRun
         With the earliest violation over the listed modes, or None.
     """
-    firsts, switch_ins, points = [], 0, 0
+    firsts, switch_ins, points, vdot_points = [], 0, 0, 0
     for mode in options.modes:
-        v, n_in, n_pts = _check_mode(compiled, trace, mode, options)
+        v, n_in, n_pts, n_vd = _check_mode(compiled, trace, mode, options)
         switch_ins += n_in
         points += n_pts
+        vdot_points += n_vd
         if v is not None:
             firsts.append(v)
     first = min(firsts, key=lambda v: v.t) if firsts else None
     return MLFRun(seed=trace.seed, run=trace.index, status=trace.status.value,
                   message=trace.message, t_final=float(trace.t_final), violation=first,
-                  switch_ins=switch_ins, points=points)
+                  switch_ins=switch_ins, points=points, vdot_points=vdot_points)
 
 
 @dataclass(frozen=True)
@@ -407,8 +666,12 @@ class MLFResult:
             text += f"; {self.incomplete} incomplete"
         if self.first_violation:
             fv = self.first_violation
-            text += (f"; first: seed {fv['seed']}, {fv['kind']} of V_{fv['mode']} at "
-                     f"t={fv['t']:.6g} s ({fv['reference']:.6g} -> {fv['value']:.6g})")
+            if fv.get("vdot") is not None:
+                text += (f"; first: seed {fv['seed']}, decrease of V_{fv['mode']} at "
+                         f"t={fv['t']:.6g} s (V-dot = {fv['vdot']:.6g} > 0)")
+            else:
+                text += (f"; first: seed {fv['seed']}, {fv['kind']} of V_{fv['mode']} at "
+                         f"t={fv['t']:.6g} s ({fv['reference']:.6g} -> {fv['value']:.6g})")
         return text
 
 
@@ -421,7 +684,8 @@ MAX_SEEDS_LISTED = 20
 
 
 def summarize(runs: Sequence[MLFRun], options: MLFOptions, *,
-              replay=None, seconds: float = 0.0) -> MLFResult:
+              replay=None, seconds: float = 0.0,
+              compiled: CompiledAutomaton | None = None) -> MLFResult:
     """Aggregate per-run records into the check's result.
 
     Parameters
@@ -432,6 +696,8 @@ def summarize(runs: Sequence[MLFRun], options: MLFOptions, *,
         Commands that replay a run (added to the first violation / incomplete run).
     seconds : float
         Wall time to report.
+    compiled : CompiledAutomaton, optional
+        Where given, the report says for which modes V-dot could not be tested and why.
     """
     n = len(runs)
     bad = [r for r in runs if r.violation is not None]
@@ -469,10 +735,29 @@ def summarize(runs: Sequence[MLFRun], options: MLFOptions, *,
     else:
         runs_text = (f"{n} runs of the scenario (seeds {options.seed}.."
                      f"{options.seed + n - 1}, horizon {options.horizon:g} s)")
+    points = sum(r.points for r in runs)
+    vdot_points = sum(r.vdot_points for r in runs)
+    no_vdot = {}
+    if options.vdot and compiled is not None:
+        for mode in options.modes:
+            rf = rate_functions(compiled, mode)
+            if rf.numeric is None or rf.program is None:
+                no_vdot[mode] = rf.reason or "not available"
+    if not options.vdot:
+        vdot_text = "V-dot not tested (vdot: false)"
+    else:
+        vdot_text = (f"and V-dot = dV/dt + grad V . f at the same points ({vdot_points} of "
+                     f"{points}; a point with V-dot > 0 beyond rounding -- outward-rounded "
+                     f"interval arithmetic at the point -- is a decrease violation, since V "
+                     f"rises just after it however fine the sampling)")
+        if no_vdot:
+            vdot_text += "; V-dot not tested for " + "; ".join(
+                f"{m}: {why}" for m, why in no_vdot.items())
     explanation = (
         f"{runs_text}; per run and mode in {list(options.modes)}: V_q non-increasing "
-        f"while q is active (dense output, {options.per_step} points per step, "
-        f"tolerance {options.rtol:g}*(1+|V|) + {options.atol:g}) and the switch-in "
+        f"while q is active (V at {points} sample points: dense output, "
+        f"{options.per_step} points per step, tolerance {options.rtol:g}*(1+|V|) + "
+        f"{options.atol:g}; {vdot_text}) and the switch-in "
         f"condition {relax_text}; the start of a run counts as the first switch into "
         f"the initial mode. ")
     if k:
@@ -504,7 +789,9 @@ def summarize(runs: Sequence[MLFRun], options: MLFOptions, *,
         violating_seeds=tuple(r.seed for r in bad[:MAX_SEEDS_LISTED]),
         switch_ins=sum(r.switch_ins for r in runs), sprt=sprt_info,
         tolerances={"rtol": options.rtol, "atol": options.atol,
-                    "per_step": options.per_step},
+                    "per_step": options.per_step, "points": points,
+                    "vdot": bool(options.vdot), "vdot_points": vdot_points,
+                    **({"vdot_not_tested": no_vdot} if no_vdot else {})},
         method=(f"Monte-Carlo over the scenario, batch simulator with dense output, "
                 f"exact Clopper-Pearson bound"
                 + (", Wald SPRT" if options.sprt is not None else "")),

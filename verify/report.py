@@ -2,15 +2,26 @@
 
 Every analyzer returns a frozen result with ``verdict``, ``to_dict()`` (JSON-ready,
 ``check`` naming the analyzer) and ``summary()``.  :class:`Report` combines them:
-the overall verdict is "fail" when any check refuted its property (verdict "fail" or
-"falsified"), else "unknown" when any is undecided, else "pass"; the exit status is
-1, 3 and 0 respectively (docs/checks.md).  The JSON layout is documented by
-docs/report.schema.json.
+the overall verdict is "fail" when any check refuted a property of the automaton
+(verdict "fail" or "falsified"), else "unknown" when any is undecided, else "pass"; the
+exit status is 1, 3 and 0 respectively (docs/checks.md).  The JSON layout is documented
+by docs/report.schema.json.
+
+A "falsified" that refutes only the existence of a *certificate* -- the exact dual
+certificate of ``switched: common`` proves that no common quadratic Lyapunov function
+exists, not that the switched system is unstable -- is no refutation: it counts, and is
+reported, as "unknown" with the evidence "no certificate: ..." (the analyzer's own word
+is kept as ``analyzer_verdict`` in the JSON).  See :func:`counted_verdict`.
+
+Lyapunov results also get, in words, what they prove about stability
+(:func:`stability_words`): V-dot < 0 proves asymptotic stability; V-dot <= 0 proves
+Lyapunov stability only, asymptotic stability only with LaSalle shown.
 """
 from __future__ import annotations
 
 __all__ = ["Report", "UnavailableResult", "REFUTED", "UNDECIDED", "PASSED",
-           "overall_verdict", "exit_code", "jsonable", "SCHEMA_VERSION"]
+           "overall_verdict", "exit_code", "jsonable", "SCHEMA_VERSION",
+           "counted_verdict", "refutes_property", "stability_words", "NO_CERTIFICATE"]
 
 import json
 import math
@@ -46,6 +57,74 @@ class UnavailableResult:
 
     def summary(self) -> str:
         return f"{self.check}: unknown -- {self.reason}"
+
+
+#: Evidence of a result that only shows that no certificate (of a given form) exists.
+NO_CERTIFICATE = "no certificate"
+#: Notes of a lyapunov result after which a proof says nothing about stability (the
+#: domain is no neighbourhood of the equilibrium).
+_NO_STABILITY = ("no stability follows", "not a neighbourhood", "lies outside its domain")
+
+
+def refutes_property(d: dict) -> bool:
+    """Whether a refuting result (verdict fail/falsified, as a ``to_dict()``) refutes a
+    property of the automaton, rather than the existence of a certificate.
+
+    Not a refutation: a result that says so (``"refutes": false``), and the lyapunov
+    check's ``switched: common`` result with its dual certificate: no common quadratic
+    Lyapunov function exists, which does not make the switched system unstable
+    (docs/checks.md).  Everything else that is fail/falsified is a refutation (a
+    counterexample to the file's V, a non-Hurwitz linear mode, an MLF violation, ...).
+    """
+    if d.get("verdict") not in REFUTED:
+        return False
+    if d.get("refutes") is False:
+        return False
+    if d.get("check") == "lyapunov":
+        mode = str(d.get("mode") or "")
+        cert = d.get("certificate") if isinstance(d.get("certificate"), dict) else {}
+        if mode.startswith("common(") or "dual_R" in cert:
+            return False
+    return True
+
+
+def counted_verdict(result) -> str:
+    """The verdict a result counts as in the overall verdict (and is reported as):
+    its own, except a "falsified" that refutes only a certificate: "unknown"."""
+    v = result.verdict
+    if v in REFUTED and not refutes_property(result.to_dict()):
+        return "unknown"
+    return v
+
+
+def stability_words(d: dict) -> str | None:
+    """What a lyapunov result (``to_dict()``) proves about stability, in words; None
+    for other checks and for results that prove nothing."""
+    if d.get("check") != "lyapunov":
+        return None
+    mode = str(d.get("mode") or "")
+    verdict, prop = d.get("verdict"), d.get("property")
+    if verdict in REFUTED and not refutes_property(d):
+        return (f"{NO_CERTIFICATE}: no common quadratic Lyapunov function exists "
+                "(exact dual certificate); stability under switching is not refuted, "
+                "only undecided")
+    if verdict != "proved" or mode.startswith(("common(", "multiple(")):
+        return None
+    notes = " ".join(map(str, d.get("notes") or ())) + " " + " ".join(
+        map(str, d.get("obstacles") or ()))
+    if any(w in notes for w in _NO_STABILITY):
+        return None        # e.g. a degenerate box: V's properties, but no stability
+    if prop == "negative_definite":
+        return "asymptotic stability proved (V > 0, V-dot < 0 on the domain)"
+    if prop == "negative_semidefinite":
+        lasalle = str(d.get("lasalle") or "")
+        if lasalle.startswith("shown"):
+            return ("Lyapunov stability proved (V-dot <= 0); asymptotic stability by "
+                    "LaSalle (the largest invariant set in {V-dot = 0} is the "
+                    "equilibrium)")
+        return ("Lyapunov stability proved (V-dot <= 0); asymptotic stability not "
+                "proved (LaSalle not shown)")
+    return None
 
 
 def overall_verdict(verdicts: Sequence[str]) -> str:
@@ -98,9 +177,31 @@ def _evidence(result, limit: int | None = None) -> str:
         text = text.split(" -- ", 1)[1]
     elif text.startswith(head):
         text = text[len(head):].lstrip(" :;,-") or text
+    words = stability_words(d)
+    said = text.lower()
+    if words and words.lower() not in said and not (
+            NO_CERTIFICATE not in words and ("asymptotic stab" in said or
+                                            "lyapunov stab" in said)):
+        text = f"{words}; {text}"      # first: the table truncates long evidence
     if limit is not None and len(text) > limit:
         text = text[:limit - 3].rstrip() + "..."
     return text
+
+
+def _check_dict(result) -> dict:
+    """A result's JSON object: its ``to_dict()``, with the verdict it counts as (the
+    analyzer's own kept as ``analyzer_verdict`` when they differ) and ``stability``
+    (:func:`stability_words`) for lyapunov results."""
+    d = dict(result.to_dict())
+    counted = counted_verdict(result)
+    if counted != d.get("verdict", result.verdict):
+        d["analyzer_verdict"] = d.get("verdict", result.verdict)
+        d["verdict"] = counted
+        d["refutes"] = False
+    words = stability_words(result.to_dict())
+    if words:
+        d["stability"] = words
+    return d
 
 
 def _replays(d: dict) -> list[str]:
@@ -132,7 +233,7 @@ class Report:
 
     @property
     def verdict(self) -> str:
-        return overall_verdict([r.verdict for r in self.results])
+        return overall_verdict([counted_verdict(r) for r in self.results])
 
     @property
     def exit_code(self) -> int:
@@ -143,7 +244,7 @@ class Report:
         return jsonable({
             "schema_version": SCHEMA_VERSION, "automaton": self.automaton,
             "file": self.source, "verdict": self.verdict, "exit_code": self.exit_code,
-            "checks": [r.to_dict() for r in self.results],
+            "checks": [_check_dict(r) for r in self.results],
             "simulation": {"campaigns": list(self.campaigns)},
             "notes": list(self.notes), "seconds": self.seconds})
 
@@ -152,7 +253,7 @@ class Report:
 
     # ------------------------------------------------------------ text
     def _rows(self, limit: int | None = EVIDENCE_LIMIT) -> list[tuple[str, str, str, str]]:
-        return [(r.to_dict().get("check", "?"), _subject(r.to_dict()), r.verdict,
+        return [(r.to_dict().get("check", "?"), _subject(r.to_dict()), counted_verdict(r),
                  _evidence(r, limit)) for r in self.results]
 
     def to_text(self) -> str:
@@ -178,7 +279,7 @@ class Report:
                     for k, v in d["counterexample"].items()) + ".").strip()
             if not expl and not _replays(d):
                 continue
-            lines += ["", f"{d.get('check', '?')} {_subject(d)}: {r.verdict}"]
+            lines += ["", f"{d.get('check', '?')} {_subject(d)}: {counted_verdict(r)}"]
             lines += ["  " + s for s in textwrap.wrap(expl, TEXT_WIDTH - 2)]
             lines += ["  replay " + s for s in _replays(d)]
         lines += ["", self._footer()]
@@ -203,7 +304,7 @@ class Report:
             lines.append(f"| {cell(c)} | {cell(s)} | **{cell(v)}** | {cell(e)} |")
         for r in self.results:
             d = r.to_dict()
-            lines += ["", f"## {d.get('check', '?')} {_subject(d)}: {r.verdict}", ""]
+            lines += ["", f"## {d.get('check', '?')} {_subject(d)}: {counted_verdict(r)}", ""]
             if d.get("method"):
                 lines += [f"*Method:* {d['method']}", ""]
             if d.get("explanation"):

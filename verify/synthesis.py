@@ -50,6 +50,53 @@ MAX_GRAM = 40
 PRUNE_ROUNDS = 3
 #: Largest total degree an SOS program accepts.
 MAX_SOS_DEGREE = 8
+#: cvxpy statuses whose variable values are used (each is re-verified exactly).
+SOLVED = ("optimal", "optimal_inaccurate")
+
+
+class _NoValue(Exception):
+    """A cvxpy variable of a solved problem has no value (``.value is None``)."""
+
+
+def _solve(prob) -> str | None:
+    """Solve ``prob`` with :data:`SOLVER`; None when solved (status in :data:`SOLVED`),
+    else why not ("infeasible", "unbounded", "solver failed: status ..." or
+    "solver failed: <exception>").  Never raises (except KeyboardInterrupt)."""
+    try:
+        prob.solve(solver=SOLVER)
+    except (MemoryError, KeyboardInterrupt):
+        raise
+    except Exception as exc:  # noqa: BLE001 - SolverError, ValueError, ArithmeticError...
+        return f"solver failed: {type(exc).__name__}: {exc}"
+    status = str(prob.status)
+    if status in SOLVED:
+        return None
+    if status.startswith("infeasible"):
+        return f"infeasible (solver status {status})"
+    if status.startswith("unbounded"):
+        return f"unbounded (solver status {status})"
+    return f"solver failed: status {status}"
+
+
+def _val(var, prob=None, default=None):
+    """``var.value`` as a float numpy array; a variable the problem does not use (cvxpy
+    leaves its value None) gets ``default`` when given; any other None raises
+    :class:`_NoValue` (never a silent number)."""
+    if var is None:
+        if default is None:
+            raise _NoValue("no variable")
+        return np.asarray(default, dtype=float)
+    v = var.value
+    if v is None:
+        unused = prob is not None and all(var.id != u.id for u in prob.variables())
+        if unused and default is not None:
+            return np.full(var.shape, float(default)) if var.shape else \
+                np.asarray(float(default))
+        raise _NoValue(f"variable {var.name()} has no value")
+    v = np.asarray(v, dtype=float)
+    if not np.all(np.isfinite(v)):
+        raise _NoValue(f"variable {var.name()} has a non-finite value")
+    return v
 
 
 # =========================================================================== exact LA
@@ -318,13 +365,13 @@ def _cqlf_primal(mats):
         af = _floats(a)
         cons.append(af.T @ P + P @ af << -eye)
     prob = cp.Problem(cp.Minimize(cp.trace(P)), cons)
+    if _solve(prob) is not None:
+        return None
     try:
-        prob.solve(solver=SOLVER)
-    except (cp.error.SolverError, ArithmeticError):
+        pv = _val(P)
+    except _NoValue:
         return None
-    if prob.status not in ("optimal", "optimal_inaccurate") or P.value is None:
-        return None
-    p = fraction_matrix((P.value + P.value.T) / 2)
+    p = fraction_matrix((pv + pv.T) / 2)
     ok, e1, e2 = _verify_quadratic(p, mats)
     return (p, e1, e2) if ok else None
 
@@ -369,6 +416,16 @@ def common_quadratic_lyapunov(mats: Sequence) -> CommonQuadraticResult:
         (verified exactly) when the dual LMI is strictly feasible; else not found
         with ``verified == ""`` (undecided: both LMIs numerically borderline).
     """
+    try:
+        return _common_quadratic_lyapunov(mats)
+    except (MemoryError, KeyboardInterrupt):
+        raise
+    except Exception as exc:  # noqa: BLE001 - an honest "undecided", never a crash
+        return CommonQuadraticResult(False, message=f"solver failed: "
+                                     f"{type(exc).__name__}: {exc}; undecided")
+
+
+def _common_quadratic_lyapunov(mats: Sequence) -> CommonQuadraticResult:
     mats = [[[to_fraction(x) for x in row] for row in a] for a in mats]
     res = _cqlf_primal(mats)
     if res is not None:
@@ -397,17 +454,18 @@ def _cqlf_dual(mats):
     cons = [r >> 0 for r in rs] + [sum(cp.trace(r) for r in rs) == 1,
                                    s >> t * np.eye(n), t <= 1]
     prob = cp.Problem(cp.Maximize(t), cons)
+    if _solve(prob) is not None:
+        return None
     try:
-        prob.solve(solver=SOLVER)
-    except (cp.error.SolverError, ArithmeticError):
+        margin = float(_val(t))
+        rvs = [_val(r) for r in rs]
+    except _NoValue:
         return None
-    if prob.status not in ("optimal", "optimal_inaccurate") or t.value is None \
-            or t.value <= MIN_MARGIN:
+    if margin <= MIN_MARGIN:
         return None
-    margin = float(t.value)
     out = []
-    for r in rs:
-        rv = (r.value + r.value.T) / 2
+    for rv in rvs:
+        rv = (rv + rv.T) / 2
         shift = max(0.0, -float(np.linalg.eigvalsh(rv).min())) + margin * 1e-3 / n
         out.append(fraction_matrix(rv + shift * np.eye(n)))
     for r in out:
@@ -486,9 +544,19 @@ def multiple_quadratic_lyapunov(modes: Sequence[SwitchedMode],
     -------
     MultipleQuadraticResult
     """
-    import cvxpy as cp
     if not modes:
         return MultipleQuadraticResult(False, message="no linear modes")
+    try:
+        return _multiple_quadratic_lyapunov(modes, surfaces)
+    except (MemoryError, KeyboardInterrupt):
+        raise
+    except Exception as exc:  # noqa: BLE001 - an honest "undecided", never a crash
+        return MultipleQuadraticResult(False, message=f"solver failed: "
+                                       f"{type(exc).__name__}: {exc}")
+
+
+def _multiple_quadratic_lyapunov(modes, surfaces) -> MultipleQuadraticResult:
+    import cvxpy as cp
     n = len(modes[0].a)
     eye = np.eye(n)
     t = cp.Variable()
@@ -520,25 +588,44 @@ def multiple_quadratic_lyapunov(modes: Sequence[SwitchedMode],
         cons.append(e >> t * eye)
         mvars[("switch", sf.name)] = (eta, tau, zeta)
     prob = cp.Problem(cp.Maximize(t), cons)
+    why = _solve(prob)
+    if why is not None:
+        if why.startswith("infeasible"):
+            why = ("LMI infeasible: no multiple quadratic Lyapunov function of this form "
+                   f"({why})")
+        return MultipleQuadraticResult(False, message=why)
     try:
-        prob.solve(solver=SOLVER)
-    except (cp.error.SolverError, ArithmeticError):
-        return MultipleQuadraticResult(False, message="solver failed")
-    if prob.status not in ("optimal", "optimal_inaccurate") or t.value is None \
-            or t.value <= MIN_MARGIN:
+        tv = float(_val(t))
+    except _NoValue as exc:
+        return MultipleQuadraticResult(False, message=f"solver failed: status "
+                                       f"{prob.status} but {exc}")
+    if tv <= MIN_MARGIN:
         return MultipleQuadraticResult(False, message="LMI infeasible: no multiple "
-                                       "quadratic Lyapunov function of this form")
-    scale = 1.0 / float(t.value)
+                                       "quadratic Lyapunov function of this form "
+                                       f"(best margin {tv:.3g})")
+    scale = 1.0 / tv
 
     def mat(v):
-        x = v.value * scale
+        x = _val(v) * scale
         return fraction_matrix((x + x.T) / 2)
 
     def nonneg(v):
+        # a multiplier the problem does not use (e.g. zeta without a crossing
+        # condition) has no value: it is 0 (it multiplies nothing)
         if v is None:
             return []
-        return [max(Fraction(0), _round(x * scale)) for x in np.atleast_1d(v.value)]
+        return [max(Fraction(0), _round(x * scale))
+                for x in np.atleast_1d(_val(v, prob, default=0.0))]
 
+    try:
+        return _mqlf_verify(modes, surfaces, by_name, mvars, mat, nonneg, scale, prob, P)
+    except _NoValue as exc:
+        return MultipleQuadraticResult(False, message=f"solver failed: status "
+                                       f"{prob.status} but {exc}")
+
+
+def _mqlf_verify(modes, surfaces, by_name, mvars, mat, nonneg, scale, prob, P):
+    """Round the multiple-Lyapunov LMI solution to rationals and check it exactly."""
     pr = {k: mat(v) for k, v in P.items()}
     conditions = []
     for m in modes:
@@ -553,7 +640,7 @@ def multiple_quadratic_lyapunov(modes: Sequence[SwitchedMode],
     for sf in surfaces:
         eta_v, tau_v, zeta_v = mvars[("switch", sf.name)]
         eta = nonneg(eta_v)
-        tau = _round(float(tau_v.value) * scale)
+        tau = _round(float(_val(tau_v, prob, default=0.0)) * scale)
         zeta = nonneg(zeta_v)[0]
         rtp = _matmul(_matmul(_transpose(sf.r), pr[sf.target]), sf.r)
         mats = [pr[sf.source], rtp, sf.g] + list(by_name[sf.source].region)
@@ -833,15 +920,18 @@ def _sos_solve(pd, basis, gpolys, mbasis, hpolys, lam_basis, ell, positive):
         cons.append(t == 0)
     cons += [Qi >> 0 for Qi in Qs]
     prob = cp.Problem(cp.Maximize(t), cons)
+    if _solve(prob) is not None:
+        return None
     try:
-        prob.solve(solver=SOLVER)
-    except (cp.error.SolverError, ArithmeticError, ValueError):
+        tv = float(_val(t))
+        qv = _val(Q) if k0 else np.zeros((0, 0))
+        qis = [_val(Qi) for Qi in Qs]
+        lam_values = [_val(lam, prob, default=0.0) for lam in lams]
+    except _NoValue:
         return None
-    if prob.status not in ("optimal", "optimal_inaccurate") or t.value is None:
-        return None
-    qv = (Q.value + Q.value.T) / 2 if k0 else np.zeros((0, 0))
-    qis = [(Qi.value + Qi.value.T) / 2 for Qi in Qs]
-    return float(t.value), qv, qis, [lam.value for lam in lams]
+    qv = (qv + qv.T) / 2 if k0 else qv
+    qis = [(q + q.T) / 2 for q in qis]
+    return tv, qv, qis, lam_values
 
 
 def _sos_verify(pd, basis, gpolys, mbasis, hpolys, lam_basis, ell, positive, tv, qv, qis,
@@ -974,15 +1064,15 @@ def sos_lyapunov(flow: Sequence[sympy.Expr], variables: Sequence[sympy.Symbol],
         cons.append(sum(r2.get(m, [])) == -(sum(vdot_terms[m]) if m in vdot_terms else 0))
     cons.append(cp.sum(cp.hstack([vcoef[m] for m in sq if m in vcoef])) == 1)
     prob = cp.Problem(cp.Minimize(0), cons)
-    try:
-        prob.solve(solver=SOLVER)
-    except (cp.error.SolverError, ArithmeticError, ValueError):
+    if _solve(prob) is not None:
         return None
-    if prob.status not in ("optimal", "optimal_inaccurate") or c.value is None:
+    try:
+        cv = _val(c)
+    except _NoValue:
         return None
     expr = sympy.S.Zero
     for a, m in enumerate(vmonos):
-        coeff = _round(c.value[a], 10**6)
+        coeff = _round(cv[a], 10**6)
         if coeff != 0:
             expr += sympy.Rational(coeff.numerator, coeff.denominator) * \
                 sympy.Mul(*[v**e for v, e in zip(variables, m)])

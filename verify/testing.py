@@ -920,6 +920,8 @@ def assert_no_zeno(run, automaton=None, *, window: float | None = None,
     elif zr.kind == "zeno_instant" and zr.instant is not None:
         lines.append(f"  transitions kept firing at t = {zr.instant.t:.10g} s: "
                      f"{' -> '.join(zr.instant.cycle)}")
+    elif getattr(zr, "reason", None) and "max_jumps" not in str(trace.status):
+        lines.append(f"  undecided: {zr.reason}")
     else:
         lines.append(f"  the run stopped at max_jumps without a recognised pattern: "
                      f"{trace.message}")

@@ -3,23 +3,43 @@
 From each run's jump times and jump states:
 
 * **Zeno accumulation** -- successive inter-jump intervals Delta_k shrink
-  geometrically.  For a period p (1 for a bouncing ball, 2 for the two-tank system)
-  the ratios R_k = Delta_{k+p} / Delta_k are fitted on the latest stretch where they
-  agree (within :data:`RATIO_BAND` plus the event-location noise); the accumulation
-  time is extrapolated as t_Z = t_last + S_last R / (1 - R), S_last the sum of the
-  last p intervals, with an error estimate from the spread of the ratios and from
-  extrapolating one period earlier.  The decision needs :data:`MIN_WINDOW` agreeing
-  ratios, a per-jump ratio below :data:`ZENO_RATIO_MAX`, :data:`MIN_DECADES` decades of
-  contraction, and no jump after t_Z: simulations of Zeno automata end at
-  ``max_jumps``, or carry on past t_Z by numerical leakage (the ball falls through
-  the floor), and the accumulation is found in the jump times before t_Z.
+  geometrically.  For every pattern period p from 1 to :data:`MAX_PERIOD` (1 for a
+  bouncing ball, 2 for the two-tank system, 5 for a ball cycling through five
+  restitutions; at most a third of the intervals) the ratios
+  R_k = Delta_{k+p} / Delta_k are scanned for *every* stretch of at least
+  :data:`MIN_WINDOW` (and 2p) that agree (within :data:`RATIO_BAND` plus the
+  event-location noise).  Each stretch with a per-jump ratio below
+  :data:`ZENO_RATIO_MAX` and :data:`MIN_DECADES` decades of contraction is a burst; its
+  accumulation time is extrapolated as t_Z = t_last + S_last R / (1 - R) (S_last the
+  last p intervals), with an error bar that adds the spread of estimates from earlier
+  tails, the standard error and drift of the fitted ratio, the spread over the
+  periods that fit the same burst, and the event-location tolerance accumulated over
+  the jumps (plus the integrator's rtol times t_Z).  A burst is
+
+  - *reached* when its jumps went on (fitted or below the time resolution) until the
+    remaining time to t_Z is below :data:`REACH_NOISE` times the time resolution, or
+    the simulator stopped at t_Z (max_jumps, an instant loop, an error);
+  - *stopped* when the run flowed on past the next due jump of the pattern with no
+    such jump (the jumps stop: a ball that comes to rest is not Zeno);
+  - *cut* when the run ended before either could be seen (undecided); a shorter
+    (below MIN_DECADES) but steady contraction still going on at the end of the run
+    is cut too.
+
+  Every burst of a run counts: a simulator that leaks through the accumulation point
+  and starts a second burst still shows the first one.
 * **chatter** -- a burst of at least ``min_jumps`` jumps alternating between the same
-  two modes, with a mean dwell time below ``window`` seconds, where both directions
-  switch on one surface (the guard of A->B is within :data:`SURFACE_TOL` of zero at the
-  states where B->A fired: no hysteresis).  When, right after a jump, the new mode's
-  flow drives the state straight back across the surface, the burst is *sliding*.
+  two modes, both directions on one surface (the guard of A->B is within
+  :data:`SURFACE_TOL` of zero at the states where B->A fired: no hysteresis), that is
+  *sliding* (at most switching points both flows push toward the surface:
+  grad g . f_A < 0 < grad g . f_B, Filippov) or whose dwell times *shrink*.  A steady
+  transversal crossing (an oscillator crossing a surface twice per period) is not
+  chatter, whatever its dwell time.
 * **instant loops** -- runs that stopped with status ``zeno_instant`` (the simulator's
   message names the cycle of transitions fired at one instant).
+
+A run that ended before its horizon (max_jumps, non_finite, step_underflow,
+invariant_violated, ...) without one of these findings is *undecided*: nothing is
+claimed about the part of the horizon that was not simulated.
 
 Structurally, for every transition k: A -> B and every transition m leaving B, is m's
 condition already true right after k's reset?  Symbolically when k's guard can be
@@ -31,8 +51,9 @@ from __future__ import annotations
 
 __all__ = ["ZenoOptions", "Accumulation", "Chatter", "InstantLoop", "ZenoRun",
            "InstantEdge", "ZenoResult", "ZenoConsumer", "fit_accumulation",
-           "find_chatter", "instant_loop", "analyze_run", "structural_check",
-           "summarize", "REGULARISATIONS"]
+           "find_accumulations", "find_chatter", "instant_loop", "analyze_run",
+           "structural_check", "campaign_evidence", "summarize", "REGULARISATIONS",
+           "SCENARIO_SAMPLES", "ZENO_LIKE_STATUSES"]
 
 import math
 import re
@@ -48,8 +69,8 @@ from hybrid.trace import repeating_cycle
 
 #: Agreeing ratios needed to call a contraction geometric.
 MIN_WINDOW = 8
-#: Periods of the interval pattern tried (jumps per cycle of modes).
-MAX_PERIOD = 4
+#: Longest period of the interval pattern tried (jumps per cycle of modes).
+MAX_PERIOD = 64
 #: Largest per-jump contraction ratio counted as Zeno (closer to 1: undecided).
 ZENO_RATIO_MAX = 0.99
 #: Decades of contraction of the intervals needed over the fitted stretch.
@@ -58,14 +79,27 @@ MIN_DECADES = 2.0
 RATIO_BAND = 0.01
 #: Time resolution assumed for jump times [s] (a few simulator event tolerances).
 TIME_NOISE = 1e-9
+#: The simulator's default event-location tolerance [s].
+EVENT_TOL = 1e-10
 #: Ratios whose relative noise exceeds this are not used (intervals near resolution).
 RESOLVED_NOISE = 0.05
+#: A burst is reached when the time left to t_Z is below this many time resolutions.
+REACH_NOISE = 100.0
+#: A burst stopped when the run flowed on this many next-cycle lengths with no jump.
+STOP_FACTOR = 2.0
 #: Default least number of alternating jumps of a chatter burst.
 CHATTER_JUMPS = 10
-#: Default chatter dwell scale as a fraction of the horizon.
-CHATTER_WINDOW_FRACTION = 0.01
+#: Decades a mode's dwell time must shrink over a burst for chatter without sliding.
+SHRINK_DECADES = 1.0
 #: |guard| below this at the other direction's jump states: one switching surface.
 SURFACE_TOL = 1e-6
+#: Default runs of the zeno check when the file has a scenario.
+SCENARIO_SAMPLES = 20
+#: Statuses of the simulator that hint at Zeno behaviour (a run of another campaign
+#: that ended so is re-simulated and analysed by the zeno check).
+ZENO_LIKE_STATUSES = ("zeno_instant", "max_jumps", "step_underflow")
+#: Most runs of other campaigns re-analysed by the zeno check.
+EVIDENCE_RUNS = 10
 #: Points per mode and run kept for the structural check.
 POINTS_PER_RUN = 16
 #: Surface points tried per transition pair in the structural check.
@@ -98,9 +132,10 @@ class ZenoOptions:
     """Options of the Zeno check (``checks.zeno``; see docs/checks.md).
 
     samples : runs (scenario draws; the nominal run when the file has no scenario);
-    horizon : s; seed : first run seed; window : chatter dwell scale [s] (None:
-    :data:`CHATTER_WINDOW_FRACTION` of the horizon); min_jumps : jumps of a chatter
-    burst; structural : run the structural check.
+    horizon : s; seed : first run seed; window : optional largest mean dwell [s] of a
+    chatter burst (None: no bound -- chatter is decided by the flows at the surface,
+    not by a dwell scale); min_jumps : jumps of a chatter burst; structural : run the
+    structural check.
     """
 
     samples: int = 1
@@ -111,21 +146,26 @@ class ZenoOptions:
     structural: bool = True
 
     @property
-    def dwell_window(self) -> float:
-        return (self.window if self.window is not None
-                else CHATTER_WINDOW_FRACTION * self.horizon)
+    def dwell_window(self) -> float | None:
+        return self.window
 
 
 # ------------------------------------------------------------------ findings
 @dataclass(frozen=True)
 class Accumulation:
-    """A geometric accumulation of jump times.
+    """A geometric accumulation of jump times (a burst).
 
     ratio : contraction R^(1/period) per jump; period_ratio : R per period;
-    ratio_error : its spread; period : jumps per repeating pattern; jumps : jumps of
-    the fitted stretch; t_first, t_last : its first and last jump [s];
-    zeno_time, zeno_time_error : extrapolated accumulation time and error [s];
-    decades : log10 of the contraction over the stretch.
+    ratio_error : its uncertainty; period : jumps per repeating pattern; jumps : jumps
+    of the fitted stretch; t_first, t_last : its first and last jump [s];
+    zeno_time, zeno_time_error : extrapolated accumulation time and its error bar [s];
+    decades : log10 of the contraction over the stretch; outcome : "reached" (the
+    jumps went on to t_Z, or the simulator stopped there), "stopped" (the run flowed
+    on past the next due jump: the jumps stop, not Zeno) or "cut" (the run ended
+    before t_Z could be seen); t_burst_end : last jump of the burst (fitted or not)
+    [s]; remaining : estimated time from it to t_Z [s]; first_interval,
+    last_interval : interval indices of the burst; error_parts : the error bar's
+    terms (name, seconds).
     """
 
     ratio: float
@@ -138,23 +178,36 @@ class Accumulation:
     zeno_time: float
     zeno_time_error: float
     decades: float
+    outcome: str = "reached"
+    t_burst_end: float = math.nan
+    remaining: float = 0.0
+    first_interval: int = 0
+    last_interval: int = 0
+    error_parts: tuple = ()
+
+    @property
+    def reached(self) -> bool:
+        return self.outcome == "reached"
 
     def to_dict(self) -> dict:
         return {"ratio": self.ratio, "period_ratio": self.period_ratio,
                 "ratio_error": self.ratio_error, "period": self.period,
                 "jumps": self.jumps, "t_first": self.t_first, "t_last": self.t_last,
                 "zeno_time": self.zeno_time, "zeno_time_error": self.zeno_time_error,
-                "decades": self.decades}
+                "decades": self.decades, "outcome": self.outcome,
+                "t_burst_end": self.t_burst_end, "remaining": self.remaining,
+                "error_parts": dict(self.error_parts)}
 
 
 @dataclass(frozen=True)
 class Chatter:
-    """A burst of alternating jumps between two modes.
+    """A burst of alternating jumps between two modes that chatters.
 
     modes : the pair; transitions : the two transition names; jumps : in the burst;
     t_start, t_end : [s]; mean_dwell, min_dwell : [s]; common_surface : both
-    directions on one surface (no hysteresis); sliding_fraction : share of jumps
-    after which the new mode's flow points straight back at the surface.
+    directions on one surface (no hysteresis); sliding_fraction : share of switching
+    points where both flows push toward the surface (Filippov); shrinking : the dwell
+    times shrink over the burst.
     """
 
     modes: tuple[str, str]
@@ -166,6 +219,7 @@ class Chatter:
     min_dwell: float
     common_surface: bool
     sliding_fraction: float
+    shrinking: bool = False
 
     @property
     def sliding(self) -> bool:
@@ -176,7 +230,8 @@ class Chatter:
                 "jumps": self.jumps, "t_start": self.t_start, "t_end": self.t_end,
                 "mean_dwell": self.mean_dwell, "min_dwell": self.min_dwell,
                 "common_surface": self.common_surface,
-                "sliding_fraction": self.sliding_fraction, "sliding": self.sliding}
+                "sliding_fraction": self.sliding_fraction, "sliding": self.sliding,
+                "shrinking": self.shrinking}
 
 
 @dataclass(frozen=True)
@@ -197,8 +252,11 @@ class InstantLoop:
 class ZenoRun:
     """Per-run record: what the run shows, and a few visited points per mode.
 
-    kind : "zeno_instant", "zeno", "chatter", "undecided" (stopped at max_jumps with
-    no pattern recognised) or "none".
+    kind : "zeno_instant", "zeno", "chatter", "undecided" (stopped before the horizon
+    -- max_jumps, an error -- with no pattern recognised, or contracting toward a t_Z
+    the run did not reach) or "none"; reason : why undecided; accumulations : every
+    burst found; horizon : the horizon simulated [s]; source : "zeno" (the check's own
+    runs) or the campaign a re-analysed run came from.
     """
 
     seed: int | None
@@ -212,11 +270,17 @@ class ZenoRun:
     chatter: Chatter | None
     instant: InstantLoop | None
     points: tuple = ()
+    reason: str = ""
+    accumulations: tuple = ()
+    horizon: float | None = None
+    source: str = "zeno"
 
     def to_dict(self) -> dict:
         return {"seed": self.seed, "status": self.status, "jumps": self.jumps,
-                "t_final": self.t_final, "kind": self.kind,
+                "t_final": self.t_final, "horizon": self.horizon, "kind": self.kind,
+                "reason": self.reason, "source": self.source,
                 "accumulation": self.accumulation and self.accumulation.to_dict(),
+                "accumulations": [a.to_dict() for a in self.accumulations[:10]],
                 "chatter": self.chatter and self.chatter.to_dict(),
                 "instant": self.instant and self.instant.to_dict()}
 
@@ -247,107 +311,43 @@ class InstantEdge:
 
 
 # ------------------------------------------------------------------ accumulation
-def _agreeing_stretch(logr: np.ndarray, noise: np.ndarray, min_window: int
-                      ) -> tuple[int, int] | None:
-    """Latest [start, end) of at least ``min_window`` ratios agreeing with their median."""
+def _stretches(logr: np.ndarray, noise: np.ndarray, valid: np.ndarray, window: int
+               ) -> list[tuple[int, int]]:
+    """Every maximal [start, end) of >= ``window`` ratios agreeing with the median of
+    their first ``window`` (left to right, not overlapping)."""
     n = len(logr)
-    for end in range(n, min_window - 1, -1):
-        start = end - min_window
-        w = logr[start:end]
-        med = float(np.median(w))
-        band = RATIO_BAND * max(1.0, abs(med)) + noise[start:end]
-        if np.all(np.abs(w - med) <= band):
-            while start > 0:
-                cand = logr[start - 1]
-                if abs(cand - med) > RATIO_BAND * max(1.0, abs(med)) + noise[start - 1]:
-                    break
-                start -= 1
-            return start, end
-    return None
-
-
-def fit_accumulation(times: Sequence[float], *, min_window: int = MIN_WINDOW,
-                     max_period: int = MAX_PERIOD, time_noise: float = TIME_NOISE,
-                     time_rtol: float = 1e-8) -> Accumulation | None:
-    """Fit a geometric accumulation to jump times.
-
-    Parameters
-    ----------
-    times : (n,) jump times [s], non-decreasing (jumps at one instant are merged).
-    min_window : agreeing ratios needed.
-    max_period : longest pattern period tried.
-    time_noise : resolution of the jump times [s].
-    time_rtol : relative accuracy of the simulated jump times (the simulator's rtol).
-
-    Returns
-    -------
-    Accumulation or None
-        The best fit (largest contraction evidence) of any period, when it shows a
-        per-jump ratio <= :data:`ZENO_RATIO_MAX`, :data:`MIN_DECADES` decades of
-        contraction and no jump after the extrapolated time; else None.
-    """
-    t = np.unique(np.asarray(times, float))
-    if len(t) < min_window + 3:
-        return None
-    delta = np.diff(t)
-    fits: list[Accumulation] = []
-    for p in range(1, max_period + 1):
-        if len(delta) <= p + min_window:
+    if n < window or int(np.count_nonzero(valid)) < window:
+        return []
+    # Windows of only valid ratios (run lengths of the valid mask).
+    csum = np.concatenate([[0], np.cumsum(valid)])
+    full = np.flatnonzero(csum[window:] - csum[:-window] == window)
+    if not full.size:
+        return []
+    idx = full[:, None] + np.arange(window)[None, :]
+    win, nwin = logr[idx], noise[idx]
+    med_full = np.median(win, axis=1)
+    band_full = RATIO_BAND * np.maximum(1.0, np.abs(med_full))
+    ok_full = np.all(np.abs(win - med_full[:, None]) <= band_full[:, None] + nwin, axis=1)
+    ok = np.zeros(n - window + 1, bool)
+    med = np.zeros(n - window + 1)
+    band = np.zeros(n - window + 1)
+    ok[full], med[full], band[full] = ok_full, med_full, band_full
+    out = []
+    i = 0
+    while True:
+        starts = np.flatnonzero(ok[i:])
+        if not starts.size:
             break
-        fit = _fit_period(t, delta, p, min_window, time_noise, time_rtol)
-        if fit is not None:
-            fits.append(fit)
-    if not fits:
-        return None
-    # The shortest period that explains (nearly) as much contraction as any.
-    top = max(f.decades for f in fits)
-    best = min((f for f in fits if f.decades >= 0.8 * top), key=lambda f: f.period)
-    spread = max(abs(f.zeno_time - best.zeno_time) for f in fits)
-    if spread > best.zeno_time_error:
-        best = replace(best, zeno_time_error=float(spread))
-    return best
-
-
-def _fit_period(t, delta, p, min_window, time_noise, time_rtol) -> Accumulation | None:
-    """The geometric fit of period ``p`` (see :func:`fit_accumulation`), or None."""
-    r = delta[p:] / delta[:-p]
-    logr = np.log(r)
-    noise = 2 * time_noise * (1 / delta[p:] + 1 / delta[:-p])
-    # Ratios of intervals near the time resolution are noise: cut the tail there.
-    resolved = np.flatnonzero(noise > RESOLVED_NOISE)
-    if resolved.size:
-        logr, noise = logr[:resolved[0]], noise[:resolved[0]]
-    if len(logr) < max(min_window, 2 * p):
-        return None
-    found = _agreeing_stretch(logr, noise, max(min_window, 2 * p))
-    if found is None:
-        return None
-    s, e = found
-    w = logr[s:e]
-    period_ratio = float(np.exp(np.median(w)))
-    per_jump = period_ratio ** (1.0 / p)
-    if not per_jump <= ZENO_RATIO_MAX:
-        return None
-    # ratio k relates delta[k] and delta[k+p]; the stretch covers intervals s..e+p-1.
-    last = e + p - 1
-    decades = float(np.log10(delta[s] / delta[last]))
-    if decades < MIN_DECADES:
-        return None
-    tz, s_last = _extrapolate(delta, t, last, p, period_ratio)
-    # Error: the ratios' spread, extrapolating one period earlier, and the accuracy of
-    # the simulated jump times themselves (relative tolerance, event location).
-    spread = float(np.std(w)) / math.sqrt(len(w)) if len(w) > 1 else 0.0
-    err_ratio = s_last / (1 - period_ratio) ** 2 * period_ratio * spread
-    tz_early, _ = _extrapolate(delta, t, last - p, p, period_ratio)
-    err_sim = time_rtol * abs(tz) + time_noise * math.sqrt(last + 2)
-    err = max(err_ratio, abs(tz - tz_early), err_sim)
-    if t[-1] > tz + max(10 * err, 1e-6 * (1 + abs(tz))):
-        return None            # jumps went on well past the accumulation: not Zeno
-    return Accumulation(ratio=per_jump, period_ratio=period_ratio,
-                        ratio_error=float(period_ratio * spread), period=p,
-                        jumps=int(last - s + 2), t_first=float(t[s]),
-                        t_last=float(t[last + 1]), zeno_time=float(tz),
-                        zeno_time_error=float(err), decades=decades)
+        s = i + int(starts[0])
+        m, b = med[s], band[s]
+        bad = np.flatnonzero(~valid[s:] | (np.abs(logr[s:] - m) > b + noise[s:]))
+        e = s + int(bad[0]) if bad.size else n
+        e = max(e, s + window)
+        out.append((s, e))
+        i = e
+        if i > n - window:
+            break
+    return out
 
 
 def _extrapolate(delta, t, last, p, period_ratio):
@@ -356,21 +356,209 @@ def _extrapolate(delta, t, last, p, period_ratio):
     return float(t[last + 1] + s_last * period_ratio / (1 - period_ratio)), s_last
 
 
+def _candidate(t, delta, p, s, e, logr, time_noise, time_rtol, event_tol, t_end, ended,
+               labels=None) -> Accumulation | None:
+    """The accumulation of the agreeing ratios [s, e) of period ``p``, or None."""
+    w = logr[s:e]
+    med = float(np.median(w))
+    period_ratio = math.exp(med)
+    per_jump = period_ratio ** (1.0 / p)
+    if not per_jump <= ZENO_RATIO_MAX:
+        return None
+    # Ratio k relates delta[k] and delta[k+p]; the stretch covers intervals s..e+p-1.
+    last = e + p - 1
+    decades = float(np.log10(delta[s] / delta[last]))
+    tz, s_last = _extrapolate(delta, t, last, p, period_ratio)
+    # --- error bar (a sum of bounds, each of which may dominate):
+    # the model: extrapolations from earlier tails (one to three periods back),
+    tails = [_extrapolate(delta, t, last - k * p, p, period_ratio)[0]
+             for k in range(1, 4) if last - k * p - p + 1 >= s]
+    err_tail = max((abs(x - tz) for x in tails), default=abs(tz - t[last + 1]))
+    # the fitted ratio: its standard error and its drift between the whole stretch
+    # and its last ratios (a ratio that still changes is not yet its limit),
+    tail = w[-min(len(w), max(MIN_WINDOW, 2 * p)):]
+    if not math.exp(float(np.median(tail)) / p) <= ZENO_RATIO_MAX:
+        return None     # the contraction fades out at the end of the stretch
+    dlog = max(float(np.std(w)) / math.sqrt(len(w)) if len(w) > 1 else 0.0,
+               abs(float(np.median(tail)) - med))
+    err_ratio = s_last * period_ratio * dlog / (1 - period_ratio) ** 2
+    # the simulated jump times: event location at every jump so far (it shifts all
+    # later jumps), the last cycle's endpoints, and the integrator's relative error.
+    err_event = (event_tol * (last + 2) + time_noise * (1 + 2 * period_ratio
+                                                        / (1 - period_ratio))
+                 + time_rtol * abs(tz))
+    err = err_tail + err_ratio + err_event
+    # Where the burst ends: later jumps that keep to the contraction (possibly below
+    # the time resolution, not fitted), up to t_Z.
+    cycle_max = float(np.max(delta[last - p + 1:last + 1]))
+    slack = max(REACH_NOISE * time_noise, 3 * err)
+    j = last
+    while (j + 1 < len(delta) and delta[j + 1] <= 2 * cycle_max + time_noise
+           and t[j + 2] <= tz + slack):
+        j += 1
+    t_burst = float(t[j + 1])
+    cycle = float(np.sum(delta[max(0, j - p + 1):j + 1]))
+    remaining = cycle * period_ratio / (1 - period_ratio)
+    end = float(t[-1]) if t_end is None else float(t_end)
+    flowed_on = end - t_burst > STOP_FACTOR * cycle * period_ratio + slack
+    # The burst ends with a transition taken nowhere else in it (a ball that comes to
+    # rest through a `stop` transition) and the run flows on: the jumps stop.
+    ends_apart = (labels is not None and not ended and flowed_on
+                  and bool(labels[j + 1] - set().union(*labels[s:j + 1])))
+    if ends_apart:
+        outcome = "stopped"
+    elif remaining <= REACH_NOISE * time_noise:
+        outcome = "reached"           # jumps went on down to the time resolution
+    elif ended and end <= t_burst + max(2 * cycle, slack) and abs(end - tz) <= slack:
+        outcome = "reached"           # the simulator stopped at t_Z
+    elif flowed_on:
+        outcome = "stopped"           # flowed on, no jump where the next was due
+    else:
+        outcome = "cut"               # the run ended before t_Z could be reached
+    if decades < MIN_DECADES and (outcome != "cut" or abs(
+            float(np.median(tail)) - float(np.median(w[:len(tail)]))) > 0.2 * abs(med)):
+        return None     # too little (or not geometric) contraction to claim anything
+    return Accumulation(ratio=per_jump, period_ratio=period_ratio,
+                        ratio_error=float(period_ratio * dlog), period=p,
+                        jumps=int(last - s + 2), t_first=float(t[s]),
+                        t_last=float(t[last + 1]), zeno_time=float(tz),
+                        zeno_time_error=float(err), decades=decades, outcome=outcome,
+                        t_burst_end=t_burst, remaining=float(remaining),
+                        first_interval=int(s), last_interval=int(j),
+                        error_parts=(("tails", float(err_tail)),
+                                     ("ratio", float(err_ratio)),
+                                     ("events", float(err_event))))
+
+
+def find_accumulations(times: Sequence[float], *, min_window: int = MIN_WINDOW,
+                       max_period: int = MAX_PERIOD, time_noise: float = TIME_NOISE,
+                       time_rtol: float = 1e-8, event_tol: float = EVENT_TOL,
+                       t_end: float | None = None, ended: bool = False,
+                       labels: Sequence[str] | None = None) -> list[Accumulation]:
+    """Every geometric accumulation of jump times, in time order.
+
+    Parameters
+    ----------
+    times : (n,) jump times [s], non-decreasing (jumps at one instant are merged).
+    min_window : agreeing ratios needed.
+    max_period : longest pattern period tried (jumps per cycle; every period from 1 up
+        to this, and up to a third of the intervals, is tried).
+    time_noise : resolution of the jump times [s].
+    time_rtol : relative accuracy of the simulated jump times (the simulator's rtol).
+    event_tol : the simulator's event-location tolerance [s] (accumulates over jumps).
+    t_end : when the run ended [s] (None: at the last jump); ended : whether it stopped
+        before its horizon (max_jumps, an instant loop, an error).
+    labels : (n,) transition names of the jumps, or None; a burst whose last jump is a
+        transition taken nowhere else in it, after which the run flows on, stopped.
+
+    Returns
+    -------
+    list of Accumulation
+        One per burst of contracting jumps (``outcome`` "reached", "cut" or
+        "stopped", see :class:`Accumulation`), in order of ``zeno_time``.
+    """
+    raw = np.asarray(times, float)
+    t, inverse = np.unique(raw, return_inverse=True)
+    sets = None
+    if labels is not None and len(labels) == len(raw):
+        sets = [set() for _ in range(len(t))]
+        for i, name in zip(np.asarray(inverse).reshape(-1), labels):
+            sets[int(i)].add(str(name))
+    keep = np.isfinite(t)
+    if not keep.all():
+        t = t[keep]
+        sets = None if sets is None else [x for x, k in zip(sets, keep) if k]
+    if len(t) < min_window + 3:
+        return []
+    delta = np.diff(t)
+    cands: list[Accumulation] = []
+    top = min(max_period, len(delta) // 3)
+    for p in range(1, top + 1):
+        need = max(min_window, 2 * p)
+        if len(delta) < p + need:
+            break
+        with np.errstate(all="ignore"):
+            r = delta[p:] / delta[:-p]
+            logr = np.log(r)
+            noise = 2 * time_noise * (1 / delta[p:] + 1 / delta[:-p])
+        valid = np.isfinite(logr) & (noise <= RESOLVED_NOISE)
+        for s, e in _stretches(np.where(valid, logr, 0.0), np.where(valid, noise, 0.0),
+                               valid, need):
+            c = _candidate(t, delta, p, s, e, logr, time_noise, time_rtol, event_tol,
+                           t_end, ended, sets)
+            if c is not None:
+                cands.append(c)
+    # Group the candidates of different periods that describe one burst (overlapping
+    # intervals); keep the shortest period that explains nearly all the contraction.
+    cands.sort(key=lambda c: (c.first_interval, c.period))
+    groups: list[list[Accumulation]] = []
+    for c in cands:
+        for g in groups:
+            if any(c.first_interval <= o.last_interval and o.first_interval
+                   <= c.last_interval for o in g):
+                g.append(c)
+                break
+        else:
+            groups.append([c])
+    out = []
+    for g in groups:
+        top_dec = max(c.decades for c in g)
+        good = [c for c in g if c.decades >= 0.8 * top_dec]
+        best = min(good, key=lambda c: (c.period, c.first_interval))
+        fair = [c for c in g if c.decades >= 0.5 * top_dec]
+        spread = max(abs(c.zeno_time - best.zeno_time) for c in fair)
+        if spread > 0:
+            best = replace(best, zeno_time_error=best.zeno_time_error + float(spread),
+                           error_parts=best.error_parts + (("periods", float(spread)),))
+        out.append(best)
+    out.sort(key=lambda c: c.zeno_time)
+    return out
+
+
+def fit_accumulation(times: Sequence[float], *, min_window: int = MIN_WINDOW,
+                     max_period: int = MAX_PERIOD, time_noise: float = TIME_NOISE,
+                     time_rtol: float = 1e-8, event_tol: float = EVENT_TOL,
+                     t_end: float | None = None, ended: bool = False,
+                     labels: Sequence[str] | None = None) -> Accumulation | None:
+    """The first accumulation of jump times that the run reached (see
+    :func:`find_accumulations`; ``outcome == "reached"``), else the first one the run
+    ended before ("cut"), else None (refuted "stopped" bursts are never returned)."""
+    accs = find_accumulations(times, min_window=min_window, max_period=max_period,
+                              time_noise=time_noise, time_rtol=time_rtol,
+                              event_tol=event_tol, t_end=t_end, ended=ended,
+                              labels=labels)
+    for want in ("reached", "cut"):
+        for a in accs:
+            if a.outcome == want:
+                return a
+    return None
+
+
 # ------------------------------------------------------------------ chatter
 def _rows(values: Sequence[np.ndarray]) -> np.ndarray:
     return np.stack([np.asarray(v, float) for v in values], axis=1)
 
 
-def find_chatter(compiled: CompiledAutomaton, trace: Trace, *, window: float,
-                 min_jumps: int = CHATTER_JUMPS) -> Chatter | None:
+def find_chatter(compiled: CompiledAutomaton, trace: Trace, *,
+                 window: float | None = None, min_jumps: int = CHATTER_JUMPS
+                 ) -> Chatter | None:
     """The largest burst of alternating jumps between two modes that is chatter.
+
+    A burst of at least ``min_jumps`` jumps A -> B -> A -> ... is chatter when both
+    directions switch on one surface (no hysteresis) and either the switching is
+    *sliding* -- at most of its switching points the flows on both sides push toward
+    the surface (Filippov: grad g . f_A < 0 < grad g . f_B for the guard g of the
+    transition just taken) -- or the dwell times in one of the modes *shrink* (by
+    :data:`SHRINK_DECADES` decades over the burst, nearly monotonically).
+    Transversal crossings with a steady dwell (an oscillator crossing a surface twice
+    per period) are not chatter, however short the dwell.
 
     Parameters
     ----------
     compiled : CompiledAutomaton
     trace : Trace
-    window : float
-        Largest mean dwell time [s] of a chatter burst.
+    window : float or None
+        Optional largest mean dwell time [s] of a chatter burst (None: no bound).
     min_jumps : int
         Least number of jumps of a burst.
     """
@@ -396,21 +584,24 @@ def find_chatter(compiled: CompiledAutomaton, trace: Trace, *, window: float,
         t = np.array([jp.t for jp in group])
         dwell = np.diff(t)
         mean_dwell = float(np.mean(dwell)) if len(dwell) else 0.0
-        if mean_dwell > window:
+        if window is not None and mean_dwell > window:
             continue
         ab, ba = group[0], group[1]
         k_ab, k_ba = names.index(ab.transition), names.index(ba.transition)
         common = _common_surface(compiled, trace, group, k_ab, k_ba)
-        if not common and mean_dwell > window * 1e-3:
+        if not common:
             continue
-        sliding = _sliding_fraction(compiled, trace, group, {ab.transition: k_ba,
-                                                             ba.transition: k_ab})
+        sliding = _sliding_fraction(compiled, trace, group, names)
+        shrinking = _shrinking(dwell)
+        if sliding < 0.5 and not shrinking:
+            continue
         c = Chatter(modes=(ab.source, ab.target), transitions=(ab.transition,
                                                                ba.transition),
                     jumps=len(group), t_start=float(t[0]), t_end=float(t[-1]),
                     mean_dwell=mean_dwell,
                     min_dwell=float(np.min(dwell)) if len(dwell) else 0.0,
-                    common_surface=common, sliding_fraction=sliding)
+                    common_surface=common, sliding_fraction=sliding,
+                    shrinking=shrinking)
         if best is None or c.jumps > best.jumps:
             best = c
     return best
@@ -436,20 +627,67 @@ def _common_surface(compiled, trace, group, k_ab, k_ba) -> bool:
     return bool(ok) and all(ok)
 
 
-def _sliding_fraction(compiled, trace, group, back: dict[str, int]) -> float:
-    """Share of jumps after which the way back holds within tolerance and is driven."""
-    hits = 0
+def _rate_along(compiled, k, mode, t, X, R, P) -> np.ndarray:
+    """d/dt of transition k's guard along mode ``mode``'s flow at (t, X), (n,)
+    (central differences along the flow, time included)."""
+    with np.errstate(all="ignore"):
+        F = np.asarray(compiled.flows[mode](t, X, R, P), float).reshape(X.shape)
+        speed = np.max(np.abs(F), axis=0) if X.shape[0] else np.zeros(X.shape[1])
+        size = 1 + (np.max(np.abs(X), axis=0) if X.shape[0] else 0) + np.abs(t)
+        h = 1e-7 * size / np.maximum(1.0, speed)
+        gp = _guard_at(compiled, k, t + h, X + h * F, R, P)
+        gm = _guard_at(compiled, k, t - h, X - h * F, R, P)
+        return (gp - gm) / (2 * h)
+
+
+def _sliding_fraction(compiled, trace, group, names) -> float:
+    """Share of the burst's switching points where both flows push toward the
+    surface (Filippov's sliding condition).
+
+    At a jump of transition k: A -> B with guard g_k (A -> B when g_k <= 0), the
+    state before the jump lies on the surface g_k = 0 where A's flow crosses it
+    (grad g_k . f_A < 0); it slides when B's flow, at the state after the jump (on the
+    same surface when the reset leaves it there), pushes back (grad g_k . f_B > 0).
+    """
+    if not group:
+        return 0.0
+    by_k: dict[int, list] = {}
     for jp in group:
-        k = back[jp.transition]
-        t = np.array([jp.t])
-        X = jp.after.reshape(-1, 1)
-        R = jp.registers_after.reshape(-1, 1)
-        P = trace.parameters.reshape(-1, 1)
-        g = float(compiled.guards[k](t, X, R, P)[0])
-        rate = float(compiled.guard_rates[k](t, X, R, P)[0])
-        if abs(g) <= SURFACE_TOL and rate < 0:
-            hits += 1
-    return hits / len(group) if group else 0.0
+        by_k.setdefault(names.index(jp.transition), []).append(jp)
+    hits = 0
+    P0 = trace.parameters.reshape(-1, 1)
+    for k in sorted(by_k):
+        sel = by_k[k]
+        t = np.array([jp.t for jp in sel])
+        P = np.repeat(P0, len(sel), axis=1)
+        Xb = _rows([jp.before for jp in sel])
+        Rb = _rows([jp.registers_before for jp in sel])
+        Xa = _rows([jp.after for jp in sel])
+        Ra = _rows([jp.registers_after for jp in sel])
+        dst = compiled.targets[k]
+        with np.errstate(all="ignore"):
+            s_a = np.asarray(compiled.guard_rates[k](t, Xb, Rb, P), float).reshape(-1)
+            s_b = _rate_along(compiled, k, dst, t, Xa, Ra, P)
+            g_a = _guard_at(compiled, k, t, Xa, Ra, P)
+        on = np.abs(g_a) <= SURFACE_TOL * (1 + np.max(np.abs(Xa), axis=0))
+        hits += int(np.sum(on & (s_a < 0) & (s_b > 0)))
+    return hits / len(group)
+
+
+def _shrinking(dwell: np.ndarray) -> bool:
+    """Whether the dwell times in one of the two modes shrink: by at least
+    :data:`SHRINK_DECADES` decades from the first dwell to the smallest, at least four
+    dwells later, nearly monotonically (>= 80 % of the steps do not grow)."""
+    for d in (dwell[0::2], dwell[1::2]):
+        if len(d) < 5 or not d[0] > 0:
+            continue
+        k = int(np.argmin(d))
+        if k < 4 or not d[k] <= d[0] * 10 ** -SHRINK_DECADES:
+            continue
+        steps = d[1:k + 1] <= d[:k] * (1 + RATIO_BAND)
+        if float(np.mean(steps)) >= 0.8:
+            return True
+    return False
 
 
 # ------------------------------------------------------------------ instant loops
@@ -489,32 +727,56 @@ def _visited_points(compiled: CompiledAutomaton, trace: Trace, per_run: int) -> 
     return tuple(out)
 
 
-def analyze_run(compiled: CompiledAutomaton, trace: Trace, options: ZenoOptions
-                ) -> ZenoRun:
-    """Classify one run: instant loop, Zeno accumulation, chatter, undecided or none."""
+def analyze_run(compiled: CompiledAutomaton, trace: Trace, options: ZenoOptions, *,
+                horizon: float | None = None, source: str = "zeno") -> ZenoRun:
+    """Classify one run: instant loop, Zeno accumulation, chatter, undecided or none.
+
+    ``horizon`` is the horizon the run was simulated over (default
+    ``options.horizon``); ``source`` names the campaign it came from.
+    """
+    sim = compiled.automaton.simulation
     instant = instant_loop(trace)
-    acc = (fit_accumulation(trace.jump_times,
-                            time_rtol=compiled.automaton.simulation.rtol,
-                            time_noise=max(TIME_NOISE,
-                                           10 * compiled.automaton.simulation.event_tol))
-           if trace.n_jumps else None)
-    chat = find_chatter(compiled, trace, window=options.dwell_window,
+    ended = trace.status != Status.HORIZON
+    accs = (find_accumulations([jp.t for jp in trace.jumps], time_rtol=sim.rtol,
+                               time_noise=max(TIME_NOISE, 10 * sim.event_tol),
+                               event_tol=sim.event_tol, t_end=float(trace.t_final),
+                               ended=ended,
+                               labels=[jp.transition for jp in trace.jumps])
+            if trace.n_jumps else [])
+    reached = [a for a in accs if a.outcome == "reached"]
+    cut = [a for a in accs if a.outcome == "cut"]
+    acc = reached[0] if reached else (cut[0] if cut else None)
+    chat = find_chatter(compiled, trace, window=options.window,
                         min_jumps=options.min_jumps)
-    if instant is not None and not (acc is not None and _at_accumulation(instant, acc)):
+    reason = ""
+    if instant is not None and not any(_at_accumulation(instant, a) for a in reached):
         kind = "zeno_instant"
-    elif acc is not None:
+    elif reached:
         kind = "zeno"
     elif chat is not None:
         kind = "chatter"
-    elif trace.status == Status.MAX_JUMPS:
+    elif ended:
         kind = "undecided"
+        reason = (f"the run stopped with status {trace.status.value} at "
+                  f"t={float(trace.t_final):.6g} s, before the horizon, with no "
+                  f"accumulation, chatter or instant loop recognised"
+                  + (f" (its jumps were contracting toward t_Z = {cut[0].zeno_time:.6g}"
+                     f" s)" if cut else ""))
+    elif cut:
+        kind = "undecided"
+        reason = (f"jump times contract geometrically toward t_Z = "
+                  f"{cut[0].zeno_time:.6g} s, which the run did not reach (it ended at "
+                  f"t={float(trace.t_final):.6g} s)")
     else:
         kind = "none"
     points = _visited_points(compiled, trace, POINTS_PER_RUN) if options.structural else ()
     return ZenoRun(seed=trace.seed, run=trace.index, status=trace.status.value,
                    message=trace.message, jumps=trace.n_jumps,
                    t_final=float(trace.t_final), kind=kind, accumulation=acc,
-                   chatter=chat, instant=instant, points=points)
+                   chatter=chat, instant=instant, points=points, reason=reason,
+                   accumulations=tuple(accs),
+                   horizon=float(options.horizon if horizon is None else horizon),
+                   source=source)
 
 
 def _at_accumulation(instant: InstantLoop, acc: Accumulation) -> bool:
@@ -540,6 +802,45 @@ class ZenoConsumer:
 
     def keep(self, records) -> int | None:
         return None
+
+
+def campaign_evidence(compiled: CompiledAutomaton, records: Sequence, runs:
+                      Sequence[ZenoRun], options: ZenoOptions, *, horizon: float,
+                      source: str, limit: int = EVIDENCE_RUNS) -> list[ZenoRun]:
+    """Zeno records of another campaign's runs that ended with a Zeno-like status.
+
+    ``records`` are that campaign's per-run records (anything with ``seed`` and
+    ``status``, e.g. :class:`verify.mlf.MLFRun`), simulated over ``horizon``.  Runs
+    with a status in :data:`ZENO_LIKE_STATUSES` that the zeno check did not analyse
+    itself (same seed and horizon) are simulated again -- the same seed and horizon
+    give the same run -- and analysed, at most ``limit`` of them, in seed order.  So
+    the zeno verdict of a report never ignores an instant loop or a max_jumps stop
+    seen by another check of the same report.
+    """
+    from .campaign import simulate_chunk     # noqa: PLC0415 - avoids an import cycle
+    seen = {(r.seed, r.horizon) for r in runs}
+    picks: list = []
+    for rec in records:
+        status = getattr(rec, "status", None)
+        status = getattr(status, "value", status)
+        seed = getattr(rec, "seed", None)
+        if status not in ZENO_LIKE_STATUSES or (seed, float(horizon)) in seen \
+                or seed in picks:
+            continue
+        picks.append(seed)
+        if len(picks) >= limit:
+            break
+    if not picks:
+        return []
+    out = []
+    if picks == [None]:
+        traces = simulate_chunk(compiled, None, horizon, "steps").traces()
+    else:
+        seeds = tuple(s for s in picks if s is not None)
+        traces = simulate_chunk(compiled, seeds, horizon, "steps").traces()
+    for tr in traces:
+        out.append(analyze_run(compiled, tr, options, horizon=horizon, source=source))
+    return out
 
 
 # ------------------------------------------------------------------ structural
@@ -652,7 +953,9 @@ def structural_check(compiled: CompiledAutomaton, runs: Sequence[ZenoRun], *,
     a = compiled.automaton
     names = [tr.name for tr in a.transitions]
     pool: dict[str, list] = {}
-    for run in runs:
+    # In seed order whatever the order of ``runs`` (the choice of points is seeded).
+    for run in sorted(runs, key=lambda r: (r.source, r.seed is None, r.seed or 0,
+                                           r.run)):
         for mode, X, R, P in run.points:
             pool.setdefault(mode, []).append((X, R, P))
     rng = np.random.default_rng(seed)
@@ -773,11 +1076,13 @@ class ZenoResult:
     explanation: str = ""
     seconds: float = 0.0
     check: str = "zeno"
+    sampled: dict | None = None
 
     def to_dict(self) -> dict:
         return {"check": "zeno", "verdict": self.verdict, "kind": self.kind,
                 "zeno_time": self.zeno_time, "zeno_time_error": self.zeno_time_error,
                 "jumps": self.jumps, "samples": self.samples, "horizon": self.horizon,
+                "sampled": self.sampled,
                 "counts": dict(self.counts), "worst": self.worst,
                 "instant_edges": [e.to_dict() for e in self.edges],
                 "possible_instant_loops": [list(c) for c in self.cycles],
@@ -803,14 +1108,62 @@ class ZenoResult:
 _SEVERITY = {"zeno_instant": 4, "zeno": 3, "chatter": 2, "undecided": 1, "none": 0}
 
 
+def _seed_text(seeds: Sequence[int | None]) -> str:
+    """"the nominal run", "seed 3", "seeds 0-19", "seeds 0-4, 7, 9" (sorted)."""
+    if not seeds:
+        return "no run"
+    if all(s is None for s in seeds):
+        return "the nominal run"
+    vals = sorted({int(s) for s in seeds if s is not None})
+    parts, i = [], 0
+    while i < len(vals):
+        j = i
+        while j + 1 < len(vals) and vals[j + 1] == vals[j] + 1:
+            j += 1
+        parts.append(str(vals[i]) if i == j else f"{vals[i]}-{vals[j]}")
+        i = j + 1
+    return ("seed " if len(vals) == 1 else "seeds ") + ", ".join(parts)
+
+
+def _sampled(runs: Sequence[ZenoRun], options: ZenoOptions) -> tuple[dict, str]:
+    """What was simulated, as a record and as a sentence."""
+    raw: dict[tuple, list] = {}
+    for r in runs:
+        key = (r.source, r.horizon if r.horizon is not None else options.horizon)
+        raw.setdefault(key, []).append(r.seed)
+    # The check's own runs first, then by campaign name and horizon (not run order).
+    groups = {k: raw[k] for k in sorted(raw, key=lambda k: (k[0] != "zeno", k[0], k[1]))}
+    record = {"runs": len(runs),
+              "groups": [{"source": src, "horizon": h, "runs": len(seeds),
+                          "seeds": [s for s in sorted(seeds, key=lambda s: (s is None,
+                                                                            s or 0))]}
+                         for (src, h), seeds in groups.items()]}
+    texts = []
+    for (src, h), seeds in groups.items():
+        n = len(seeds)
+        what = (_seed_text(seeds) if all(s is None for s in seeds)
+                else f"{n} scenario run{'s' if n != 1 else ''} ({_seed_text(seeds)})")
+        extra = "" if src == "zeno" else (f", re-simulated from the {src} campaign where "
+                                          f"they ended with a Zeno-like status")
+        texts.append(f"{what} over {h:g} s{extra}")
+    return record, "Sampled: " + "; ".join(texts) + "." if texts else "Sampled: no run."
+
+
 def summarize(runs: Sequence[ZenoRun], options: ZenoOptions, *,
               structural: tuple | None = None, replay=None, seconds: float = 0.0
               ) -> ZenoResult:
     """Aggregate per-run findings (and the structural check) into the result."""
+    runs = list(runs)
     counts = {k: 0 for k in _SEVERITY}
     for r in runs:
         counts[r.kind] += 1
-    worst_run = max(runs, key=lambda r: (_SEVERITY[r.kind], r.jumps), default=None)
+    # Worst run: most severe finding, then the earliest t_Z / most jumps, then the
+    # smallest seed (reproducible whatever the order of the records).
+    def rank(r: ZenoRun):
+        tz = r.accumulation.zeno_time if (r.kind == "zeno" and r.accumulation) else 0.0
+        return (-_SEVERITY[r.kind], tz, -r.jumps, r.seed is None, r.seed or 0,
+                r.source)
+    worst_run = min(runs, key=rank, default=None)
     kind = worst_run.kind if worst_run else "none"
     edges, cycles, notes = structural or ((), (), ())
     definite = [c for c in cycles
@@ -823,21 +1176,32 @@ def summarize(runs: Sequence[ZenoRun], options: ZenoOptions, *,
     if worst_run is not None:
         worst = worst_run.to_dict()
         if replay is not None and worst_run.seed is not None:
-            worst["replay"] = replay(worst_run.seed)
+            h = worst_run.horizon
+            if h is not None and h != options.horizon:
+                try:        # a run re-simulated from another campaign's horizon
+                    worst["replay"] = replay(worst_run.seed, h)
+                except TypeError:
+                    worst["replay"] = replay(worst_run.seed)
+            else:
+                worst["replay"] = replay(worst_run.seed)
     zt = zerr = None
     if worst_run is not None and worst_run.accumulation is not None and kind == "zeno":
         zt = worst_run.accumulation.zeno_time
         zerr = worst_run.accumulation.zeno_time_error
-    text = _explain(runs, worst_run, kind, counts, options, edges, cycles, definite)
+    sampled, sampled_text = _sampled(runs, options)
+    text = _explain(runs, worst_run, kind, counts, options, edges, cycles, definite,
+                    sampled_text)
     return ZenoResult(
         verdict=verdict, kind=kind, zeno_time=zt, zeno_time_error=zerr,
         jumps=max((r.jumps for r in runs), default=0), samples=len(runs),
         horizon=options.horizon, counts=counts, worst=worst, edges=tuple(edges),
         cycles=tuple(cycles), notes=tuple(notes),
         regularisations=REGULARISATIONS if verdict != "pass" or cycles else (),
-        method=("trace analysis (geometric fit of inter-jump intervals, chatter bursts, "
-                "instant loops) and structural check of guards after resets"),
-        explanation=text, seconds=seconds)
+        method=("trace analysis (geometric fit of inter-jump intervals over every "
+                "period up to 64 and every burst, Filippov sliding and shrinking dwell "
+                "for chatter, instant loops) and structural check of guards after "
+                "resets"),
+        explanation=text, seconds=seconds, sampled=sampled)
 
 
 def _run_name(run: ZenoRun) -> str:
@@ -848,9 +1212,12 @@ def _edge(edges, u, v) -> InstantEdge:
     return next(e for e in edges if e.after == u and e.fires == v)
 
 
-def _explain(runs, worst, kind, counts, options, edges, cycles, definite) -> str:
-    parts = [f"{len(runs)} run{'s' if len(runs) != 1 else ''} over {options.horizon:g} s: "
+def _explain(runs, worst, kind, counts, options, edges, cycles, definite,
+             sampled_text="") -> str:
+    parts = [f"{len(runs)} run{'s' if len(runs) != 1 else ''}: "
              + ", ".join(f"{v} {k}" for k, v in counts.items() if v) + "."]
+    if sampled_text:
+        parts.append(sampled_text)
     if worst is not None and worst.kind == "zeno_instant" and worst.instant:
         parts.append(f"{_run_name(worst)}: {worst.instant.jumps} jumps at the "
                      f"instant t={worst.instant.t:.9g} s, cycle "
@@ -862,28 +1229,42 @@ def _explain(runs, worst, kind, counts, options, edges, cycles, definite) -> str
             f"{_run_name(worst)}: {acc.jumps} jump times in [{acc.t_first:.6g}, "
             f"{acc.t_last:.9g}] s contract geometrically (ratio {acc.ratio:.6g} per jump"
             + (f", {acc.period_ratio:.6g} per {acc.period} jumps" if acc.period > 1
-               else "") + f", {acc.decades:.1f} decades); extrapolated accumulation "
-            f"(Zeno) time t_Z = {acc.zeno_time:.10g} +- {acc.zeno_time_error:.2g} s. "
-            f"The run ended with status {worst.status} at t={worst.t_final:.6g} s.")
+               else "") + f", {acc.decades:.1f} decades) and go on to within "
+            f"{max(acc.remaining, 0.0):.2g} s of the extrapolated accumulation (Zeno) "
+            f"time t_Z = {acc.zeno_time:.10g} +- {acc.zeno_time_error:.2g} s (bar: "
+            + ", ".join(f"{n} {v:.1g}" for n, v in acc.error_parts) + "). "
+            f"The run ended with status {worst.status} at t={worst.t_final:.6g} s"
+            + (f"; it has {len(worst.accumulations)} bursts, the first reached one is "
+               f"reported" if len(worst.accumulations) > 1 else "") + ".")
     elif worst is not None and worst.kind == "chatter" and worst.chatter:
         ch = worst.chatter
         parts.append(
             f"{_run_name(worst)}: {ch.jumps} jumps alternating {ch.modes[0]} <-> "
             f"{ch.modes[1]} ({ch.transitions[0]}, {ch.transitions[1]}) within "
             f"[{ch.t_start:.9g}, {ch.t_end:.9g}] s, mean dwell {ch.mean_dwell:.3g} s "
-            f"(min {ch.min_dwell:.3g} s)"
-            + (", both directions on one switching surface (no hysteresis)"
-               if ch.common_surface else "")
-            + ("; the flows on both sides point into the surface: sliding"
-               if ch.sliding else "") + ".")
+            f"(min {ch.min_dwell:.3g} s), both directions on one switching surface (no "
+            f"hysteresis)"
+            + (f"; at {ch.sliding_fraction:.0%} of the switching points the flows on "
+               f"both sides push toward the surface: sliding (Filippov)"
+               if ch.sliding else "")
+            + ("; the dwell times shrink" if ch.shrinking else "") + ".")
     elif worst is not None and worst.kind == "undecided":
-        parts.append(f"{_run_name(worst)} stopped at max_jumps ({worst.jumps} jumps) "
-                     f"with no geometric accumulation or chatter recognised; raise "
-                     f"simulation.max_jumps or the horizon to decide.")
+        if worst.reason:
+            parts.append(f"{_run_name(worst)}: {worst.reason}; nothing is claimed about "
+                         f"the rest of the horizon. Raise simulation.max_jumps or the "
+                         f"horizon, or fix the run's stop, to decide.")
+        else:
+            parts.append(f"{_run_name(worst)} stopped at max_jumps ({worst.jumps} jumps) "
+                         f"with no geometric accumulation or chatter recognised; raise "
+                         f"simulation.max_jumps or the horizon to decide.")
     else:
-        parts.append("No accumulation of jump times, no chatter burst "
-                     f"(>= {options.min_jumps} alternating jumps with mean dwell <= "
-                     f"{options.dwell_window:g} s on one surface) and no instant loop.")
+        stopped = sum(1 for r in runs for a in r.accumulations if a.outcome == "stopped")
+        parts.append("No accumulation of jump times reached, no chatter (alternating "
+                     f"jumps, >= {options.min_jumps}, on one surface, sliding or with "
+                     "shrinking dwell) and no instant loop"
+                     + (f"; {stopped} contracting burst{'s' if stopped != 1 else ''} "
+                        f"stopped before its accumulation point (the jumps stop: not "
+                        f"Zeno)" if stopped else "") + ".")
     if edges:
         parts.append("After a reset, transitions that may already hold: "
                      + "; ".join(f"{e.after} then {e.fires} ({e.how}, {e.method}"

@@ -149,6 +149,7 @@ def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions
         verdict = "proved"
     else:
         verdict = "unknown"
+    pd_verdict = pd.definite
     tried = list(dict.fromkeys([f"V: {t}" for t in pd.tried] +
                                [f"V-dot: {t}" for t in vd.tried]))
     obstacles = list(problem.obstacles)
@@ -170,6 +171,8 @@ def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions
         if why:
             tried.append(f"counterexample {', '.join(f'{k}={v:.4g}' for k, v in ce.items())}"
                          f" not counted: {why}")
+            if ce_of == "V":
+                pd_verdict = "unknown"
             verdict, ce, ce_of, method = "unknown", None, None, ""
     if ce is not None and ce:
         pt = [ce[str(x)] for x in problem.variables]
@@ -187,7 +190,7 @@ def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions
     return LyapunovResult(
         mode=mode, verdict=verdict, property=prop,
         method=(method_prefix + method) if method else method_prefix.rstrip(": "),
-        vdot=problem.vdot_display, positive_definite=pd.definite, lasalle=lasalle,
+        vdot=problem.vdot_display, positive_definite=pd_verdict, lasalle=lasalle,
         counterexample=ce, vdot_at_counterexample=ce_val, certificate=_jsonable(certificate),
         tried=tuple(tried), seconds=time.perf_counter() - t0,
         coordinates=problem.coordinates, lyapunov=str(problem.v),
@@ -267,7 +270,17 @@ def check_lyapunov(automaton: HybridAutomaton,
                                  method_prefix="synthesized V; ")
         results.append(replace(r, seconds=time.perf_counter() - t0))
     if options.switched != "none":
-        sw = _switched_result(automaton, modes, options)
+        t0 = time.perf_counter()
+        try:
+            sw = _switched_result(automaton, modes, options)
+        except (ModelError, KeyboardInterrupt, MemoryError):
+            raise
+        except Exception as exc:  # noqa: BLE001 - the per-mode results are kept
+            sw = LyapunovResult(mode=f"{options.switched}({','.join(modes)})",
+                                verdict="unknown", property="none",
+                                method=f"switched={options.switched}", vdot="",
+                                tried=(f"switched analysis failed: {type(exc).__name__}: "
+                                       f"{exc}",), seconds=time.perf_counter() - t0)
         if sw is not None:
             results.append(sw)
     return tuple(results)

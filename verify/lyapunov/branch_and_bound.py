@@ -14,7 +14,7 @@ import numpy as np
 import sympy
 
 from .. import interval as iv
-from .evaluation import _confirm, _point_dict
+from .evaluation import _confirm, _point_dict, _star_in_box
 from .problem import _resolve_on_box
 from .simplify import _is_zero, _ops
 from .tuning import BATCH, LOCAL_RADII, NORMAL_FORM_MAX_OPS, WRAP_MARGIN
@@ -38,8 +38,8 @@ def _local_closure(g: sympy.Expr, problem: ModeProblem):
     g(x*) = 0, grad g(x*) = 0 and the interval Hessian (in the equilibrium variables)
     negative definite on the box (Rohn's test).  Returns (radii, certificate) or None."""
     eqv = problem.eq_vars
-    if not eqv:
-        return None
+    if not eqv or not _star_in_box(problem):
+        return None         # a Taylor argument at x* needs x* in the box
     star = {v: problem.x_star[v] for v in eqv}
     at = g.xreplace(star)
     if not (at == 0 or _is_zero(at)):

@@ -194,6 +194,9 @@ def _counterexample_does_not_count(problem: ModeProblem, ce: Mapping[str, float]
     the automaton, or None: it must be a state of the mode (error coordinates shown to
     be coordinates, and closing, so that the point is a state and not a pairing of
     coordinates with free original variables no state has) inside its invariant."""
+    if any(not (problem.box[x][0] <= ce[str(x)] <= problem.box[x][1])
+           for x in problem.variables):
+        return "it lies outside the domain"
     if not problem.coordinates_valid:
         return "the error coordinates are not shown to be a change of coordinates"
     if problem.coordinates is not None and not problem.closes:
@@ -220,6 +223,12 @@ def _counterexample_does_not_count(problem: ModeProblem, ce: Mapping[str, float]
     if bool(np.all(may_true)) and not bool(np.any(may_false)):
         return None
     return "it is not certainly inside the mode's invariant"
+
+
+def _star_in_box(problem: ModeProblem) -> bool:
+    """Whether the equilibrium lies in the domain box."""
+    return all(problem.box[x][0] <= float(problem.x_star[x]) <= problem.box[x][1]
+               for x in problem.eq_vars)
 
 
 def _not_a_state(problem: ModeProblem, ce: Mapping[str, float]) -> str | None:

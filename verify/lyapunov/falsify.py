@@ -15,7 +15,7 @@ import numpy as np
 import sympy
 
 from .. import interval as iv
-from .evaluation import _confirm, _exact_value, _point_dict
+from .evaluation import _confirm, _exact_value, _point_dict, _star_in_box
 from .tuning import LOCAL_ITERATIONS, LOCAL_SEARCHES
 
 if TYPE_CHECKING:
@@ -108,6 +108,8 @@ def _refute_definite_along(g: sympy.Expr, problem: ModeProblem, ignored, out: Ou
     """g does not see ``ignored``: g(x* + s e_y) = g(x*), so g < 0 away from x* fails
     where g(x*) = 0 (exactly) -- recorded as a definite counterexample."""
     y = ignored[0]
+    if not _star_in_box(problem):
+        return              # the line through x* is not in the domain
     lo, hi = problem.box[y]
     c = float(problem.x_star[y])
     far = hi if hi - c >= c - lo else lo

@@ -92,6 +92,9 @@ class LyapunovResult:
             head += f"; V positive definite: {self.positive_definite}"
         if self.obstacles:
             head += "; " + "; ".join(self.obstacles)
+        if self.verdict != "proved":
+            # what V says nothing about belongs next to the verdict, not only in JSON
+            head += "".join(f"; {n}" for n in self.notes if "does not depend on" in n)
         if self.verdict == "unknown" and self.tried and not self.obstacles:
             last = self.tried[-1]
             head += f"; last tried: {last[:100]}{'...' if len(last) > 100 else ''}"

@@ -113,12 +113,52 @@ def _switched_result(automaton, modes, options) -> LyapunovResult | None:
     cert = _jsonable(res.summary())
     if skipped:
         cert["skipped"] = skipped
-    verdict = "proved" if res.found else "unknown"
+    gaps = _uncovered_jumps(automaton, names, skipped)
+    found = res.found and not gaps
+    tried = () if res.found else (res.message,)
+    if res.found and gaps:
+        tried = ("the multiple quadratic functions were found, but "
+                 + "; ".join(gaps),)
     return LyapunovResult(
-        mode=label, verdict=verdict, property="negative_definite" if res.found else "none",
+        mode=label, verdict="proved" if found else "unknown",
+        property="negative_definite" if found else "none",
         method="multiple quadratic Lyapunov functions (S-procedure, exact re-check)",
         vdot="", positive_definite="proved" if res.found else "unknown", certificate=cert,
-        tried=() if res.found else (res.message,), seconds=time.perf_counter() - t0)
+        tried=tried, seconds=time.perf_counter() - t0,
+        notes=("Branicky's conditions hold on every switching surface: the proof covers "
+               "runs that start in their mode's region (where no guard of it holds) and "
+               "jump on the surfaces",) if found else (), obstacles=tuple(gaps))
+
+
+def _uncovered_jumps(automaton, names, skipped) -> list[str]:
+    """Jumps the multiple-Lyapunov argument does not cover, in words: switches whose
+    condition could not be imposed, transitions to or from modes outside the argument,
+    an initial state where a guard of its mode already holds (it jumps off the
+    switching surfaces at once)."""
+    gaps = [f"{s} (its switching condition is not imposed)" for s in skipped
+            if s.startswith("switch ")]
+    inside = set(names)
+    for tr in automaton.transitions:
+        if (tr.source in inside) != (tr.target in inside):
+            gaps.append(f"transition {tr.name} leaves the modes {', '.join(names)}")
+    init = automaton.initial
+    if init.mode in inside:
+        point = {symbol(x): v for x, v in zip(automaton.state, init.state)}
+        point.update({symbol(p): _exact(v) for p, v in zip(automaton.parameter_names,
+                                                           automaton.parameter_values)})
+        point.update({symbol(r): _exact(d) for r, d in zip(automaton.registers,
+                                                          automaton.register_defaults)})
+        for k in automaton.transitions_from(init.mode):
+            tr = automaton.transitions[k]
+            try:
+                g = sympy.N(automaton.expand(tr.guard.function).xreplace(point), 30)
+            except (TypeError, ValueError):
+                continue
+            if g.is_number and g.is_real and float(g) < 0:
+                gaps.append(f"the initial state lies inside the guard of {tr.name} "
+                            f"(value {float(g):.3g} < 0): it jumps off the switching "
+                            "surfaces at once, which the argument does not cover")
+    return gaps
 
 
 def _quadratic_or_linear(expr, variables):

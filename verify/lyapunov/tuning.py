@@ -11,12 +11,14 @@ from hybrid.model import symbol
 DEFAULT_HALF_WIDTH = 1.0
 
 
-#: Time budget per mode (seconds) for the interval branch-and-bound.
-DEFAULT_SECONDS = 1.0
+#: Time budget per mode (seconds) of the provers: a safety stop.  The work budgets
+#: (boxes, samples, iterations) normally end a search first, so that verdicts do not
+#: depend on the machine's speed or load.
+DEFAULT_SECONDS = 10.0
 
 
 #: Largest number of boxes one branch-and-bound examines.
-DEFAULT_MAX_BOXES = 40_000
+DEFAULT_MAX_BOXES = 20_000
 
 
 #: Sample points of the falsification search.
