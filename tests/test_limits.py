@@ -1,8 +1,8 @@
 """Bounded time and memory on any file: the documented limits (docs/FORMAT.md, Limits).
 
-Each file of tests/data/redteam/ handled here is asserted with its truth
-(/work/shared/cases/README.md): refused with exit status 2 naming the field and
-file:line, or a bounded run that ends with a status, in a few seconds.
+Each file of tests/data/redteam/ handled here is asserted with its truth: refused with
+exit status 2 naming the field and file:line, or a bounded run that ends with a
+status, in a few seconds.
 """
 from __future__ import annotations
 

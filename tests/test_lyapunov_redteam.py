@@ -68,7 +68,6 @@ def test_f2_mean_value_form_is_not_used_across_the_atan2_cut():
     # V-dot(3.0000005) is about 3 > 0 inside a 1e-6 wide bump at atan2's branch cut
     a, (r,) = results("f2")
     assert r.verdict != "proved"
-    problem = build_problem(a, "m", lyapunov_options(a))
     assert value_at(a, r, "Vdot", {"y": 3.0000005}) > 2
 
 

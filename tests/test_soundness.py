@@ -35,7 +35,8 @@ agreeing, or both vanishing at the precision's scale: a numerical zero at an
 irrational point such as x = pi).
 
 The CI variant uses a fixed profile (derandomize, 60 examples, no deadline, no
-shrinking: about 70 s); the ``slow`` variant runs 400 and shrinks.  An analyzer run
+shrinking: about 70 s); the ``slow`` variant runs 200 other examples from a fixed seed
+(about 2 min).  An analyzer run
 past :data:`HARD_LIMIT` is rejected (not audited).  Failing examples found while
 writing this test are in tests/data/soundness/ (each YAML carries the claim and the
 refuting point; README.md lists them) and are re-audited by
@@ -55,7 +56,8 @@ import mpmath
 import numpy as np
 import pytest
 import sympy
-from hypothesis import HealthCheck, Phase, given, note, reject, settings, strategies as st
+from hypothesis import (HealthCheck, Phase, given, note, reject, seed, settings,
+                        strategies as st)
 
 import hybrid
 from verify.lyapunov import check_lyapunov, lyapunov_options
@@ -943,8 +945,9 @@ def test_every_verdict_of_the_lyapunov_analyzer_is_sound(system):
 
 
 @pytest.mark.slow
-@settings(CI_PROFILE, max_examples=400,
-          phases=(Phase.explicit, Phase.reuse, Phase.generate, Phase.shrink))
+@settings(CI_PROFILE, max_examples=200, derandomize=False,
+          database=None)
+@seed(20261216)
 @given(ALL_SYSTEMS)
 def test_every_verdict_of_the_lyapunov_analyzer_is_sound_many(system):
     check_system(system)

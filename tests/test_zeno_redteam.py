@@ -219,12 +219,8 @@ def test_hyeq_ball_error_bar_property():
 
 
 def test_lee_seshia_two_tanks_zeno_at_four_seconds():
-    path = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "cases",
-                        "literature", "leeseshia_two_tanks.yaml")
-    path = path if os.path.exists(path) else "/work/shared/cases/literature/" \
-        "leeseshia_two_tanks.yaml"
-    if not os.path.exists(path):
-        pytest.skip("literature case not available")
+    path = os.path.join(os.path.dirname(__file__), "data", "literature",
+                        "leeseshia_two_tanks.yaml")
     c, tr, run, res = run_file(path)
     assert res.kind == "zeno" and res.verdict == "fail"
     assert abs(res.zeno_time - 4.0) <= res.zeno_time_error < 1e-6

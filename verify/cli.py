@@ -13,7 +13,7 @@ something undecided; 2 bad input or usage (the message names file, line and fiel
 from __future__ import annotations
 
 __all__ = ["main", "build_parser", "EXIT_PASS", "EXIT_FAIL", "EXIT_USAGE",
-           "EXIT_UNKNOWN"]
+           "EXIT_UNKNOWN", "UsageError", "write_atomically"]
 
 import argparse
 import csv
