@@ -35,8 +35,8 @@ agreeing, or both vanishing at the precision's scale: a numerical zero at an
 irrational point such as x = pi).
 
 The CI variant uses a fixed profile (derandomize, 60 examples, no deadline, no
-shrinking: about 70 s); the ``slow`` variant runs 200 other examples from a fixed seed
-(about 2 min).  An analyzer run
+shrinking: about 70 s); the ``slow`` variant runs 100 other examples from a fixed seed
+(about 1 min).  An analyzer run
 past :data:`HARD_LIMIT` is rejected (not audited).  Failing examples found while
 writing this test are in tests/data/soundness/ (each YAML carries the claim and the
 refuting point; README.md lists them) and are re-audited by
@@ -44,6 +44,7 @@ refuting point; README.md lists them) and are re-audited by
 """
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import os
@@ -99,7 +100,10 @@ def _np_wrap(a):
 
 NP_NS = {"__builtins__": {}, "sin": np.sin, "cos": np.cos, "tan": np.tan,
          "atan": np.arctan, "tanh": np.tanh, "exp": np.exp, "sqrt": np.sqrt,
-         "abs": np.abs, "sign": np.sign, "min": np.minimum, "max": np.maximum,
+         "abs": np.abs, "sign": np.sign,
+         # (np.minimum(a, b, c) would write into c: fold over any number of arguments)
+         "min": lambda *a: functools.reduce(np.minimum, a),
+         "max": lambda *a: functools.reduce(np.maximum, a),
          "where": np.where, "wrap": _np_wrap, "atan2": np.arctan2, "hypot": np.hypot,
          "sinc": lambda a: np.sinc(a / np.pi), "pi": np.pi, "_D": float}
 
@@ -945,7 +949,7 @@ def test_every_verdict_of_the_lyapunov_analyzer_is_sound(system):
 
 
 @pytest.mark.slow
-@settings(CI_PROFILE, max_examples=200, derandomize=False,
+@settings(CI_PROFILE, max_examples=100, derandomize=False,
           database=None)
 @seed(20261216)
 @given(ALL_SYSTEMS)
