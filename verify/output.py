@@ -73,12 +73,8 @@ def write_output(path: str, data: bytes, option: str = "--out") -> None:
             stream.write(data)
             stream.flush()
         return
+    check_output_path(path, option)
     shown = f"{option} {path}"
-    if not path:
-        raise UsageError(f"{option}: expected a file path, got an empty one")
-    if path.endswith(("/", os.sep)) or (os.altsep and path.endswith(os.altsep)):
-        raise UsageError(f"{shown}: is a directory path (it ends with '/'); expected "
-                         "a file path")
     target = os.path.realpath(path)          # a symlink's target is replaced
     try:
         info = os.stat(target)
