@@ -106,11 +106,11 @@ def test_f6_lasalle_is_not_shown_on_a_line_of_equilibria():
     assert not (r.lasalle or "").startswith("shown")
 
 
-@pytest.mark.parametrize("name", ["f7", "e37_wrapbig"])
-def test_f7_wrap_of_huge_arguments_gives_no_false_counterexample(name):
-    a, (r,) = results(name)
-    if name == "f7":      # |wrap| <= pi, so V-dot = x**2 (w**2 - pi**2) - y**2 <= 0
-        assert r.verdict != "falsified"
+def test_f7_wrap_of_huge_arguments_gives_no_false_counterexample():
+    # |wrap| <= pi, so V-dot = x**2 (w**2 - pi**2) - y**2 <= 0 (e37's counterexamples,
+    # if any, are re-evaluated by the test above)
+    a, (r,) = results("f7")
+    assert r.verdict != "falsified"
 
 
 def test_f8_sos_does_not_prove_definiteness_in_a_variable_it_never_saw():

@@ -15,7 +15,7 @@ import numpy as np
 import sympy
 
 from .. import interval as iv
-from .simplify import _identically_zero
+from .simplify import _identically_zero, _rationalize
 from .tuning import CERTAIN_DPS, CERTAIN_RTOL, CONFIRM_DPS, INVERSE_SAMPLES, REALIZE_TOL
 
 if TYPE_CHECKING:
@@ -210,19 +210,35 @@ def _counterexample_does_not_count(problem: ModeProblem, ce: Mapping[str, float]
     if missing:
         return ("the invariant depends on " + ", ".join(sorted(map(str, missing)))
                 + ", which the point does not give")
-    try:
-        prog = iv.compile_program(inv, problem.variables)
-        pt = np.array([[ce[str(x)] for x in problem.variables]])
-        vals = [None] * len(prog.ops)
-        with np.errstate(all="ignore"):
-            for k, op in enumerate(prog.ops):
-                vals[k] = prog._interval_op(op, vals, pt, pt, 1)
-        may_true, may_false = vals[prog.root]
-    except (iv.UnsupportedExpression, TypeError, ValueError, KeyError):
-        return "the invariant could not be evaluated there"
-    if bool(np.all(may_true)) and not bool(np.any(may_false)):
+    with np.errstate(all="ignore"):
+        inside = _cond_state(inv, {}, {x: (ce[str(x)], ce[str(x)]) for x in problem.variables})
+    if inside is True:
         return None
     return "it is not certainly inside the mode's invariant"
+
+
+def _cond_state(cond, consts, box):
+    """True / False if a condition is decided on the whole box, else None."""
+    try:
+        c = _rationalize(cond.xreplace(consts))
+        vars_ = sorted(c.free_symbols, key=str)
+        if any(v not in box for v in vars_):
+            return None
+        prog = iv.Program(iv.normalize_functions(c), vars_)
+        lo = np.array([[box[v][0] for v in vars_]])
+        hi = np.array([[box[v][1] for v in vars_]])
+        vals = [None] * len(prog.ops)
+        for k, op in enumerate(prog.ops):
+            vals[k] = prog._interval_op(op, vals, lo, hi, 1)
+        may_t, may_f = vals[prog.root]
+        may_t, may_f = bool(np.all(may_t)), bool(np.all(may_f))
+        if may_t and not may_f:
+            return True
+        if may_f and not may_t:
+            return False
+    except (iv.UnsupportedExpression, TypeError, ValueError):
+        return None
+    return None
 
 
 def _star_in_box(problem: ModeProblem) -> bool:

@@ -16,6 +16,7 @@ from hybrid.model import symbol
 
 from .. import interval as iv
 from .coordinates import _check_inverse
+from .evaluation import _cond_state
 from .simplify import _exact, _ops, _rationalize, _simplify, lie_derivative, polynomial_degree_bound, tree_size
 from .tuning import DEFAULT_HALF_WIDTH, DISPLAY_MAX_OPS, EXACT_PARAMETER_MAX_OPS, MAX_DEGREE, MAX_TREE_NODES, T
 
@@ -166,30 +167,6 @@ def _resolve_on_box(expr: sympy.Basic, consts: Mapping, box: Mapping, notes: lis
         return e
 
     return visit(expr)
-
-
-def _cond_state(cond, consts, box):
-    """True / False if a condition is decided on the whole box, else None."""
-    try:
-        c = _rationalize(cond.xreplace(consts))
-        vars_ = sorted(c.free_symbols, key=str)
-        if any(v not in box for v in vars_):
-            return None
-        prog = iv.Program(iv.normalize_functions(c), vars_)
-        lo = np.array([[box[v][0] for v in vars_]])
-        hi = np.array([[box[v][1] for v in vars_]])
-        vals = [None] * len(prog.ops)
-        for k, op in enumerate(prog.ops):
-            vals[k] = prog._interval_op(op, vals, lo, hi, 1)
-        may_t, may_f = vals[prog.root]
-        may_t, may_f = bool(np.all(may_t)), bool(np.all(may_f))
-        if may_t and not may_f:
-            return True
-        if may_f and not may_t:
-            return False
-    except (iv.UnsupportedExpression, TypeError, ValueError):
-        return None
-    return None
 
 
 def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovOptions,
