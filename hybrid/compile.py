@@ -180,6 +180,9 @@ class CompiledAutomaton:
     guards : per transition, ``g(t, X, R, P) -> (n,)``; the condition holds iff g <= 0
         (< 0 when strict).
     guard_rates : per transition, ``dg/dt`` along the *source* mode's flow, (n,).
+    either : per transition, whether its guard is a surface crossed in either
+        direction (``when: lhs == rhs``): it fires where g changes sign, never on
+        entry.
     provided : per transition, ``(t, X, R, P) -> bool (n,)`` or None.
     resets : per transition, ``(t, X, R, P) -> (d + m, n)``: new state and registers.
     invariants : per mode, ``(t, X, R, P) -> bool (n,)`` or None.
@@ -212,6 +215,7 @@ class CompiledAutomaton:
     switching_from: tuple[tuple[int, ...], ...] = ()
     switching_rates: tuple[BatchFunction | None, ...] = ()
     switching_dwells: tuple[BatchFunction | None, ...] = ()
+    either: tuple[bool, ...] = ()
 
     @property
     def has_switching(self) -> bool:
@@ -381,4 +385,5 @@ def compile_automaton(automaton: HybridAutomaton) -> CompiledAutomaton:
         targets=tuple(mode_index[tr.target] for tr in a.transitions),
         sources=tuple(mode_index[tr.source] for tr in a.transitions),
         switching_from=switching, switching_rates=sw_rates, switching_dwells=sw_dwells,
+        either=tuple(tr.guard.either for tr in a.transitions),
     )

@@ -16,7 +16,8 @@ earliest ring, so such an event is met exactly, with no location needed.
 """
 from __future__ import annotations
 
-__all__ = ["SAMPLES", "MIDPOINTS", "PROBES", "fired", "first_crossing", "under_resolved",
+__all__ = ["SAMPLES", "MIDPOINTS", "PROBES", "fired", "orientation", "first_crossing",
+           "under_resolved",
            "locate_crossing", "minimize_on", "locate_change", "SWITCHING_SPAWN_KEY",
            "SWITCHING_BLOCK", "switching_generator", "SwitchingClocks"]
 
@@ -48,6 +49,27 @@ ThetaFunction = Callable[[np.ndarray], np.ndarray]
 def fired(g: np.ndarray, strict: np.ndarray | bool) -> np.ndarray:
     """Whether the condition of a guard holds: g <= 0, or g < 0 when strict."""
     return np.where(strict, g < 0, g <= 0)
+
+
+def orientation(g0: np.ndarray, rate0: np.ndarray) -> np.ndarray:
+    """Sign that turns a guard crossed in either direction into a downward one.
+
+    A guard ``lhs == rhs`` fires where g changes sign; over one step this is the
+    downward crossing of ``sign * g``, with ``sign`` the side g starts the step on.
+    A step that starts on the surface (g = 0, e.g. after a reset onto it) takes the
+    side the flow leaves to, so that leaving the surface is not a crossing.
+
+    Parameters
+    ----------
+    g0, rate0 : (n,)
+        The guard and its time derivative at the start of the step.
+
+    Returns
+    -------
+    sign : (n,) of +1.0 or -1.0
+    """
+    side = np.where(g0 != 0, g0, rate0)
+    return np.where(side < 0, -1.0, 1.0)
 
 
 def first_crossing(g: np.ndarray, rate: np.ndarray, strict: np.ndarray,

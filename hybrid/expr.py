@@ -252,8 +252,9 @@ FUNCTIONS: tuple[str, ...] = tuple(_FUNCTIONS)
 _ALLOWED = ("numbers, names, + - * / **, parentheses and the functions "
             + " ".join(FUNCTIONS))
 _CONDITIONS = "comparisons < <= > >= joined by and, or, not"
-_GUARD_RULE = ("`when` must be one comparison lhs OP rhs with OP one of < <= > >=; "
-               "put other conditions in `provided`")
+_GUARD_RULE = ("`when` must be one comparison lhs OP rhs with OP one of < <= > >= "
+               "(or == for a surface crossed in either direction); put other "
+               "conditions in `provided`")
 
 _BINARY_SYMBOLS: Mapping[type, str] = MappingProxyType({
     ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**",
@@ -280,8 +281,9 @@ _OPERATOR_ERRORS: Mapping[type, str] = MappingProxyType({
     ast.LShift: "`<<` (bit shift) is not allowed",
     ast.RShift: "`>>` (bit shift) is not allowed",
     ast.Invert: "`~` is not allowed; negate a condition with `not`",
-    ast.Eq: ("`==` is not allowed: exact equality of real numbers practically never "
-             "holds along a flow; use <= or >= (a crossing)"),
+    ast.Eq: ("`==` is not allowed here: exact equality of real numbers practically "
+             "never holds along a flow; use <= or >= (only a whole `when` may be "
+             "`lhs == rhs`: a surface crossed in either direction)"),
     ast.NotEq: ("`!=` is not allowed: exact (in)equality of real numbers is not "
                 "meaningful along a flow; use < or >"),
     ast.Is: "`is` is not allowed; use comparisons < <= > >=",
@@ -433,6 +435,9 @@ class _Parser:
         self.source = text.lstrip(" \t\f")
         self.shift = len(text) - len(self.source)
         self.starts = [0] + [m.end() for m in re.finditer(r"\r\n|\r|\n", self.source)]
+        # The one node where `==` is allowed: the top comparison of a `when` (a
+        # surface crossed in either direction), set by parse(crossing=True).
+        self.crossing_node: ast.AST | None = None
 
     # ------------------------------------------------------------ positions, errors
     def offset(self, lineno: int, col_bytes: int) -> int:
@@ -475,8 +480,12 @@ class _Parser:
         return self.operator(node.left, node.right, _BINARY_SYMBOLS[type(node.op)])
 
     # ------------------------------------------------------------ parsing, screening
-    def parse(self) -> ast.expr:
-        """The body of the parsed text, screened against the whitelist."""
+    def parse(self, crossing: bool = False) -> ast.expr:
+        """The body of the parsed text, screened against the whitelist.
+
+        ``crossing``: a top comparison ``lhs == rhs`` is allowed (a `when` crossed in
+        either direction); ``==`` anywhere else stays an error.
+        """
         try:
             with warnings.catch_warnings():   # e.g. "invalid decimal literal" for 1x
                 warnings.simplefilter("ignore", SyntaxWarning)
@@ -490,6 +499,9 @@ class _Parser:
                                   self.text) from None
         except ValueError as err:  # null bytes before Python 3.12
             raise ExpressionError(f"syntax error: {err}", self.text) from None
+        body = tree.body
+        if crossing and isinstance(body, ast.Compare) and len(body.ops) == 1:
+            self.crossing_node = body
         self.screen(tree)
         return tree.body
 
@@ -565,6 +577,8 @@ class _Parser:
         if isinstance(node, ast.Compare):
             operands = [node.left, *node.comparators]
             for k, op in enumerate(node.ops):
+                if node is self.crossing_node and isinstance(op, ast.Eq):
+                    continue
                 if type(op) not in _RELATIONS:
                     where = self.operator(operands[k], operands[k + 1],
                                           _COMPARE_SYMBOLS[type(op)])
@@ -862,7 +876,9 @@ def parse_guard(text: str, names: Mapping[str, sympy.Symbol]) -> Guard:
     -------
     Guard
         ``function = lhs - rhs`` for ``<``/``<=`` and ``rhs - lhs`` for ``>``/``>=``,
-        so that the guard holds iff ``function <= 0`` (``< 0`` when ``strict``).
+        so that the guard holds iff ``function <= 0`` (``< 0`` when ``strict``);
+        for ``==``, ``function = lhs - rhs`` with ``either`` set: the transition fires
+        when ``function`` changes sign along a flow, in either direction.
 
     Raises
     ------
@@ -875,18 +891,18 @@ def parse_guard(text: str, names: Mapping[str, sympy.Symbol]) -> Guard:
 
     def run() -> Guard:
         parser = _parser(text, names, "one comparison lhs OP rhs")
-        body = parser.parse()
+        body = parser.parse(crossing=True)
         if not (isinstance(body, ast.Compare) and len(body.ops) == 1):
             parser.fail(_GUARD_RULE, body)
         lhs, rhs = parser.arith(body.left), parser.arith(body.comparators[0])
         op = body.ops[0]
-        if isinstance(op, (ast.Lt, ast.LtE)):
+        if isinstance(op, (ast.Lt, ast.LtE, ast.Eq)):
             function = lhs - rhs
         else:
             function = rhs - lhs
         function = parser.checked(function, body)
         return Guard(function=function, strict=isinstance(op, (ast.Lt, ast.Gt)),
-                     text=text)
+                     text=text, either=isinstance(op, ast.Eq))
     return _guarded(run, text)
 
 

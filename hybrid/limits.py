@@ -8,7 +8,7 @@ language's own limits (text length, nesting, exponents) are in :mod:`hybrid.expr
 from __future__ import annotations
 
 __all__ = ["MAX_SAMPLES", "MAX_JUMPS", "MAX_JUMPS_PER_INSTANT", "MAX_RUN_STEPS",
-           "MAX_DEGREE"]
+           "MAX_DEGREE", "MAX_OUTPUT_POINTS"]
 
 #: Largest ``samples`` of a Monte-Carlo check (``checks.*.samples``, ``--samples``):
 #: runs of one campaign.
@@ -21,6 +21,9 @@ MAX_JUMPS_PER_INSTANT = 10_000
 #: that needs more ends with status ``max_steps``; a file whose ``horizon / max_step``
 #: exceeds it is refused at load (``simulation.max_step``).
 MAX_RUN_STEPS = 1_000_000
+#: Most points of one run written by ``verify simulate`` (``--dt``: uniform samples
+#: plus the jumps): ``--dt 1e-9`` over 40 s is refused, not 4e10 rows.
+MAX_OUTPUT_POINTS = 10_000_000
 #: Largest polynomial degree of an expression after substituting its lets (and the
 #: parameters' values in exponents), estimated on the definitions without expanding.
 MAX_DEGREE = 1_000

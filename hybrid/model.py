@@ -42,11 +42,17 @@ class Guard:
     along a flow, or when the condition holds on entry into the mode.  For ``<``/``<=``
     ``function = lhs - rhs`` (a downward crossing of lhs - rhs); for ``>``/``>=``
     ``function = rhs - lhs`` (an upward crossing of lhs - rhs).
+
+    ``either`` (``lhs == rhs``): the surface ``function = 0`` crossed in either
+    direction.  Such a guard has no side where it "holds": it fires only when
+    ``function`` changes sign along a flow (or reaches zero from either side), never
+    on entry into a mode, and ``strict`` is False.
     """
 
     function: sympy.Expr
     strict: bool
     text: str = ""
+    either: bool = False
 
 
 #: The guard of a switching transition: the function 1, which never crosses zero and

@@ -330,16 +330,23 @@ class _Run:
             ctx = _DenseContext(self, idx[loc], tl, yl, Ql, hl)
             for k in trs:
                 g_all = self.c.guards[k](t_all, X_all, Rs, Ps)
-                g, g_mid = g_all[:S], g_all[S:]
                 rate = self.c.guard_rates[k](ts, Xs, Rs, Ps)
+                guard_of = (lambda sel, k=k: ctx.subset(sel).guard(k))
+                if self.c.either and self.c.either[k]:
+                    # Crossed in either direction: the downward crossing of sign*g,
+                    # sign the side the step starts on.
+                    sign = events.orientation(g_all[0], rate[0])
+                    g_all, rate = g_all * sign, rate * sign
+                    guard_of = (lambda sel, k=k, sign=sign:
+                                _signed(ctx.subset(sel).guard(k), sign[sel]))
+                g, g_mid = g_all[:S], g_all[S:]
                 reject[loc] |= may_reject[loc] & events.under_resolved(
                     g, rate * h[loc][None, :], g_mid)
                 with np.errstate(divide="ignore", invalid="ignore"):
                     scale = np.where(g[-1] > 0, g[-1] / np.abs(rate[-1]), np.inf)
                 h_guard[loc] = np.minimum(h_guard[loc], GUARD_STEP_FACTOR * scale)
                 strict = np.full(loc.size, self.c.strict[k])
-                theta = events.first_crossing(
-                    g, rate, strict, lambda sel, k=k: ctx.subset(sel).guard(k), tol[loc])
+                theta = events.first_crossing(g, rate, strict, guard_of, tol[loc])
                 hit = np.isfinite(theta)
                 if not hit.any():
                     continue
@@ -524,6 +531,8 @@ class _Run:
                     free = winner[loc] < 0
                     if not free.any():
                         break
+                    if c.either and c.either[k]:
+                        continue   # a surface crossed either way never holds on entry
                     g = c.guards[k](t, X, R, P)
                     hold = events.fired(g, c.strict[k]) & free
                     again = taken[loc] == k
@@ -599,6 +608,11 @@ class _Run:
                            n_jumps=self.jumps.copy(), messages=tuple(self.message),
                            build=builder, seeds=None if seeds is None else tuple(seeds),
                            build_tables=builder.tables)
+
+
+def _signed(fun, sign: np.ndarray):
+    """``theta -> sign * fun(theta)`` (a guard crossed in either direction, oriented)."""
+    return lambda theta: sign * fun(theta)
 
 
 class _DenseContext:

@@ -179,8 +179,13 @@ class Trace:
                   "after": self._named(np.concatenate([jp.after, jp.registers_after]),
                                        names)}
                  for jp in self.jumps]
+        first = self.segments[0] if self.segments else None
+        initial = None if first is None else {
+            "t": float(first.t[0]), "mode": first.mode,
+            "state": self._named(first.x[0], self.state_names),
+            "registers": self._named(first.registers, self.register_names)}
         return {"status": self.status.value, "message": self.message,
-                "jumps": jumps,
+                "initial": initial, "jumps": jumps,
                 "final": {"t": self.t_final, "mode": self.mode_final,
                           "state": self._named(self.x_final, self.state_names),
                           "registers": self._named(self.registers_final,

@@ -715,7 +715,9 @@ def test_guards(text, function, strict):
     ("not h > 0", "one comparison"),
     ("h", "one comparison"),
     ("True", "one comparison"),
-    ("h == 0", "use <= or >="),
+    ("h == 0 == v", "`==` is not allowed here"),
+    ("v <= (h == 0)", "`==` is not allowed here"),
+    ("h != 0", "use < or >"),
     ("hh <= 0", "did you mean 'h'?"),
     (True, "one comparison"),
 ])
@@ -723,6 +725,14 @@ def test_bad_guards(text, fragment):
     with pytest.raises(ExpressionError) as info:
         parse_guard(text, NAMES)
     assert fragment in info.value.message
+
+
+@pytest.mark.parametrize("text, function", [
+    ("h == 0", "h"), ("v == h", "-h + v"), ("  h*v == 1 ", "h*v - 1")])
+def test_an_equality_guard_is_a_surface_crossed_either_way(text, function):
+    guard = parse_guard(text, NAMES)
+    assert guard.either and not guard.strict
+    assert str(guard.function) == function
 
 
 # --------------------------------------------------------------------- distributions

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 __all__ = ["MLFOptions", "Violation", "MLFRun", "MLFResult", "MLFConsumer", "check_batch",
            "check_run", "summarize", "RTOL_CHECK", "ATOL_CHECK", "PER_STEP",
-           "lyapunov_rate", "rate_functions", "RateFunctions"]
+           "lyapunov_rate", "rate_functions", "RateFunctions", "violation_rate_text"]
 
 import functools
 from collections import Counter
@@ -48,7 +48,8 @@ from hybrid import BatchResult, CompiledAutomaton, HybridAutomaton, Status, Trac
 from hybrid.model import TIME, symbol
 from hybrid.trace import RowsAt
 
-from .stats import SPRT, SPRTDecision, clopper_pearson_upper, sprt_decide
+from .stats import SPRT, SPRTDecision, clopper_pearson_interval, \
+    clopper_pearson_upper, sprt_decide
 
 #: Relative tolerance of the decrease and switch-in tests (on 1 + |V|).
 RTOL_CHECK = 1e-6
@@ -658,10 +659,11 @@ class MLFResult:
                 "explanation": self.explanation, "seconds": self.seconds}
 
     def summary(self) -> str:
-        bound = (f"P(violation) <= {self.violation_probability_upper:.3g} at "
-                 f"{self.confidence:.0%} confidence")
+        bound = violation_rate_text(self.violations, self.samples, self.confidence,
+                                    self.violation_probability_upper)
         text = (f"mlf {','.join(self.modes)}: {self.verdict} -- {self.violations} "
-                f"violating of {_runs(self.samples)}; {bound}")
+                f"violating of {_runs(self.samples)}"
+                + (f" ({bound})" if self.violations else f"; {bound}"))
         if self.incomplete:
             text += f"; {self.incomplete} incomplete"
         if self.first_violation:
@@ -673,6 +675,21 @@ class MLFResult:
                 text += (f"; first: seed {fv['seed']}, {fv['kind']} of V_{fv['mode']} at "
                          f"t={fv['t']:.6g} s ({fv['reference']:.6g} -> {fv['value']:.6g})")
         return text
+
+
+def violation_rate_text(violations: int, runs: int, confidence: float,
+                        upper: float) -> str:
+    """What the runs say of the violation probability, in words.
+
+    With no violating run, the one-sided upper bound ``upper``; with some, the
+    observed rate and its two-sided Clopper-Pearson interval (a bare upper bound of
+    1 when every run violates would say nothing).
+    """
+    if violations == 0 or runs == 0:
+        return f"P(violation) <= {upper:.3g} at {confidence:.0%} confidence"
+    low, high = clopper_pearson_interval(violations, runs, confidence)
+    return (f"rate {violations / runs:.3g}, {confidence:.0%} interval "
+            f"[{low:.3g}, {high:.3g}]")
 
 
 def _runs(n: int) -> str:
@@ -766,9 +783,15 @@ def summarize(runs: Sequence[MLFRun], options: MLFOptions, *,
                         f"{first['description']}. ")
     else:
         explanation += "No run violates the condition. "
-    explanation += (f"With {k} of {n}, the violation probability is at most "
-                    f"{upper:.3g} with confidence {c:g} (exact one-sided "
-                    f"Clopper-Pearson). ")
+    if k:
+        low, high = clopper_pearson_interval(k, n, c)
+        explanation += (f"With {k} of {n}, the violation rate is {k / n:.3g}, in "
+                        f"[{low:.3g}, {high:.3g}] with confidence {c:g} (exact "
+                        f"two-sided Clopper-Pearson). ")
+    else:
+        explanation += (f"With {k} of {n}, the violation probability is at most "
+                        f"{upper:.3g} with confidence {c:g} (exact one-sided "
+                        f"Clopper-Pearson). ")
     if m:
         explanation += (f"{_runs(m)} ended before the horizon ({statuses}) without a "
                         f"violation up to their end; they are not counted as "

@@ -253,6 +253,18 @@ def exit_code(verdict: str) -> int:
     return {"pass": 0, "fail": 1}.get(verdict, 3)
 
 
+def _pool_words(campaign: dict) -> str:
+    """The footer's words on a campaign's workers and the chunks run again after a
+    worker process died (``retried_chunks``, docs/checks.md, Long campaigns)."""
+    words = [f"{campaign['workers']} workers"] if campaign.get("workers", 1) > 1 else []
+    retried = campaign.get("retried_chunks") or ()
+    if retried:
+        words.append(f"{len(retried)} chunk{'' if len(retried) == 1 else 's'} re-run "
+                     f"after a worker process died, first seeds "
+                     f"{', '.join(map(str, retried))}")
+    return f" ({'; '.join(words)})" if words else ""
+
+
 def jsonable(x: Any) -> Any:
     """``x`` with numpy scalars/arrays as Python values and non-finite floats as None."""
     if isinstance(x, dict):
@@ -314,6 +326,57 @@ def _check_dict(result) -> dict:
     if words:
         d["stability"] = words
     return d
+
+
+def _point(values: dict) -> str:
+    return ", ".join(f"{k} = {v:.6g}" if isinstance(v, (int, float)) else f"{k} = {v}"
+                     for k, v in values.items())
+
+
+def _flat(value: Any) -> str:
+    """A certificate's nested fields on one line: ``key: value; key: (...)``."""
+    if isinstance(value, dict):
+        return "; ".join(f"{k}: " + (f"({_flat(v)})" if isinstance(v, dict) else
+                                     _flat(v)) for k, v in value.items())
+    if isinstance(value, (list, tuple)):
+        return ", ".join(_flat(v) for v in value)
+    return str(value)
+
+
+def _lyapunov_markdown(d: dict) -> list[str]:
+    """The evidence of a Lyapunov result as a Markdown list: V, V-dot, what was
+    proved of each, the domain, the certificate, LaSalle, the counterexample."""
+    items = []
+    if d.get("lyapunov"):
+        items.append(f"V = `{d['lyapunov']}`")
+    if d.get("vdot"):
+        items.append(f"V-dot = `{d['vdot']}`")
+    if d.get("coordinates"):
+        items.append(f"coordinates: {d['coordinates']}")
+    if d.get("positive_definite"):
+        items.append(f"V positive definite: {d['positive_definite']}")
+    if d.get("property"):
+        items.append(f"V-dot: {str(d['property']).replace('_', ' ')} proved"
+                     if d["property"] != "none" else "V-dot: no sign proved")
+    if d.get("domain"):
+        items.append("domain: " + ", ".join(
+            f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in d["domain"].items()))
+    if d.get("equilibrium"):
+        items.append(f"equilibrium: {_point(d['equilibrium'])}")
+    if d.get("certificate"):
+        items.append(f"certificate: {_flat(d['certificate'])}")
+    if d.get("lasalle"):
+        items.append(f"LaSalle: {d['lasalle']}")
+    if isinstance(d.get("counterexample"), dict):
+        of = "V" if d.get("counterexample_of") == "V" else "V-dot"
+        value = d.get("v_at_counterexample") if of == "V" else \
+            d.get("vdot_at_counterexample")
+        at = f" ({of} = {value:.6g} there)" if isinstance(value, (int, float)) else ""
+        items.append(f"**counterexample** of {of}: {_point(d['counterexample'])}{at}")
+    items += [f"tried: {t}" for t in d.get("tried") or ()]
+    items += [f"note: {n}" for n in d.get("notes") or ()]
+    items += [f"obstacle: {n}" for n in d.get("obstacles") or ()]
+    return [f"- {i}" for i in items] + ([""] if items else [])
 
 
 def _replays(d: dict) -> list[str]:
@@ -461,8 +524,7 @@ class Report:
 
     def _footer(self) -> str:
         sims = "; ".join(f"{c['runs']} run{'' if c['runs'] == 1 else 's'} x {c['horizon']:g} s in {c['seconds']:.1f} s"
-                         + (f" ({c['workers']} workers)" if c.get("workers", 1) > 1
-                            else "") for c in self.campaigns)
+                         + _pool_words(c) for c in self.campaigns)
         expected = [o.met for o in self.checks if o.met is not None]
         met = sum(expected)
         said = (f"; expected outcomes: {met} met, {len(expected) - met} not met"
@@ -489,7 +551,9 @@ class Report:
                 lines += [f"*Method:* {d['method']}", ""]
             if d.get("explanation"):
                 lines += [d["explanation"], ""]
-            if isinstance(d.get("counterexample"), dict):
+            if d.get("check") == "lyapunov":
+                lines += _lyapunov_markdown(d)
+            elif isinstance(d.get("counterexample"), dict):
                 lines += ["*Counterexample:* " + ", ".join(
                     f"{k} = {v:.6g}" if isinstance(v, (int, float)) else f"{k} = {v}"
                     for k, v in d["counterexample"].items()), ""]

@@ -947,6 +947,9 @@ def assert_converges(run, mode: str, target: str, bound: float, automaton=None, 
     a = ctx.automaton
     a.mode_index(mode)
     guard = parse_guard(target, a.symbols)
+    if guard.either:
+        raise ValueError(f"target={target!r}: `==` is a surface, not a set a run can "
+                         "be in; expected one comparison with < <= > >=")
     key = ("target", target)
     if key not in ctx.cache:
         ctx.cache[key] = _batch(a, guard.function)

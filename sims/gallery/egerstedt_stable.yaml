@@ -28,8 +28,8 @@ modes:
     flow: {x1: -eps*x1 + 2*x2, x2: -x1 - eps*x2}
     lyapunov: x1**2 + 2*x2**2
 transitions:
-  - {from: m1, to: m2, when: x1*x2 < 0}     # x2 crosses 0
-  - {from: m2, to: m1, when: x1*x2 > 0}     # x1 crosses 0
+  - {from: m1, to: m2, when: x2 == 0}       # the line x2 = 0, crossed either way
+  - {from: m2, to: m1, when: x1 == 0}
 initial:
   mode: m1
   state: {x1: 0, x2: 1}

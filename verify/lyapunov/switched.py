@@ -12,7 +12,7 @@ __all__ = []
 
 import itertools
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 import numpy as np
@@ -160,6 +160,8 @@ def _uncovered_jumps(automaton, names, skipped) -> list[str]:
                 g = sympy.N(automaton.expand(tr.guard.function).xreplace(point), 30)
             except (TypeError, ValueError):
                 continue
+            if tr.guard.either:
+                continue       # never holds on entry
             if g.is_number and g.is_real and float(g) < 0:
                 gaps.append(f"the initial state lies inside the guard of {tr.name} "
                             f"(value {float(g):.3g} < 0): it jumps off the switching "
@@ -208,6 +210,9 @@ class _SurfaceGeometry:
     normal: list | None = None
     guard_linear: list | None = None
     guard_quadratic: list | None = None
+    #: Crossed in either direction (``when: g == 0``): the side of the surface the
+    #: state lies on after the switch, and the direction of crossing, are not known.
+    either: bool = False
 
 
 @dataclass
@@ -219,6 +224,8 @@ class _Structure:
     guards: dict
     sources: dict
     skipped: list
+    #: Transitions whose guard is crossed in either direction (never hold on entry).
+    either: frozenset = frozenset()
 
 
 def _multiple_result(automaton, names, mats, var0, center0, label, t0) -> LyapunovResult:
@@ -343,8 +350,10 @@ def _switched_structure(automaton, names, mats, variables, center) -> _Structure
         geo = geometry[m]
         for k in automaton.transitions_from(m):
             tr = automaton.transitions[k]
-            if tr.provided is not None:
-                continue       # it may not fire: the mode may stay where g <= 0
+            if tr.provided is not None or tr.guard.either:
+                # it may not fire, or fires from both sides: the mode may be on
+                # either side of its surface
+                continue
             form = guards[tr.name]
             if form is None:
                 skipped.append(f"guard of {tr.name}: not a homogeneous form")
@@ -400,7 +409,9 @@ def _switched_structure(automaton, names, mats, variables, center) -> _Structure
         if form[0] == "quadratic":
             g = form[1]
             ga = _matmul(g, amap[tr.source])
-            crossing = [[-(ga[i][j] + ga[j][i]) for j in range(n)] for i in range(n)]
+            # crossed downwards (g-dot <= 0) unless crossed in either direction
+            crossing = None if tr.guard.either else \
+                [[-(ga[i][j] + ga[j][i]) for j in range(n)] for i in range(n)]
             # a guard (a.x)(b.x): one surface per line, each handled exactly
             pieces = [(g, None)]
             try:
@@ -418,15 +429,19 @@ def _switched_structure(automaton, names, mats, variables, center) -> _Structure
                 label = tr.name if len(pieces) == 1 else f"{tr.name}[{k + 1}]"
                 sf = syn.SwitchSurface(label, tr.source, tr.target, gp, r, crossing)
                 surfaces.append(sf)
-                sgeo.append(_SurfaceGeometry(sf, tr.name, normal=c, guard_quadratic=g))
+                sgeo.append(_SurfaceGeometry(sf, tr.name, normal=c, guard_quadratic=g,
+                                             either=tr.guard.either))
         else:
             c = form[1]
             sf = syn.SwitchSurface(tr.name, tr.source, tr.target,
                                    [[c[i] * c[j] for j in range(n)] for i in range(n)], r)
             surfaces.append(sf)
-            sgeo.append(_SurfaceGeometry(sf, tr.name, normal=c, guard_linear=c))
+            sgeo.append(_SurfaceGeometry(sf, tr.name, normal=c, guard_linear=c,
+                                         either=tr.guard.either))
     sources = {tr.name: tr.source for tr in automaton.transitions}
-    return _Structure(smodes, surfaces, geometry, sgeo, guards, sources, skipped)
+    either = frozenset(tr.name for tr in automaton.transitions if tr.guard.either)
+    return _Structure(smodes, surfaces, geometry, sgeo, guards, sources, skipped,
+                      either)
 
 
 def _distinct_directions(forms):
@@ -469,7 +484,9 @@ def _jump_rays(sg: _SurfaceGeometry, geo: _ModeGeometry, a) -> list:
             continue
         if any(_quad(s, x) < 0 for s in geo.quadratic):
             continue
-        if sg.guard_linear is not None:
+        if sg.either:
+            pass               # crossed in either direction: every ray qualifies
+        elif sg.guard_linear is not None:
             ax = [_dot(row, x) for row in a]
             if _dot(sg.guard_linear, ax) > 0:
                 continue       # the guard function increases there: not crossed down
@@ -496,6 +513,10 @@ def _entry_conditions(st: _Structure, amap, n) -> tuple[list[str], list[str]]:
         for name, form in st.guards.items():
             if st.sources[name] != sf.target or form is None:
                 continue           # a non-homogeneous guard is a gap already
+            if name in st.either:
+                done.append(f"after {sf.name}, guard of {name}: crossed in either "
+                            "direction, it never holds on entry")
+                continue
             why = _entry_ok(sg, form, sf.r, n, rays)
             if why is None:
                 gaps.append(f"after {sf.name} the guard of {name} may hold at once "
@@ -513,6 +534,10 @@ _PAST = ("= ({lam}) x the crossed guard's function g, and the state lies where g
 def _entry_ok(sg: _SurfaceGeometry, form, r, n, rays) -> str | None:
     """Why guard ``form`` of the target does not hold just after the switch, or None."""
     kind, m = form
+    if sg.either:
+        # The side of the crossed surface the state lies on is not known: only the
+        # arguments that need no side remain.
+        sg = replace(sg, guard_linear=None, guard_quadratic=None)
     if kind == "linear":
         d = [_dot([r[i][j] for i in range(n)], m) for j in range(n)]   # R^T c
         if all(x == 0 for x in d):

@@ -125,7 +125,11 @@ def _sliding_fraction(compiled, trace, group, names) -> float:
             s_b = rate_along(compiled, k, dst, t, Xa, Ra, P)
             g_a = guard_at(compiled, k, t, Xa, Ra, P)
         on = np.abs(g_a) <= SURFACE_TOL * (1 + np.max(np.abs(Xa), axis=0))
-        hits += int(np.sum(on & (s_a < 0) & (s_b > 0)))
+        # A surface crossed either way slides where the two flows push toward it
+        # from opposite sides, whichever side A came from.
+        pushes = s_a * s_b < 0 if compiled.automaton.transitions[k].guard.either \
+            else (s_a < 0) & (s_b > 0)
+        hits += int(np.sum(on & pushes))
     return hits / len(group)
 
 

@@ -57,6 +57,8 @@ def _symbolic_edge(a, k: int, m: int) -> str | None:
     or an instant loop.  On the boundary with a rate >= 0 the flow leaves: "never".
     """
     tm = a.transitions[m]
+    if tm.guard.either:
+        return "never"        # a surface crossed either way never holds on entry
     if tm.provided is not None:
         return None
     try:
@@ -147,7 +149,7 @@ def structural_check(compiled: CompiledAutomaton, runs: Sequence[ZenoRun], *,
                 pick = np.sort(rng.choice(X.shape[1], samples, replace=False))
                 X, R, P = X[:, pick], R[:, pick], P[:, pick]
             Xs, ok = _project(compiled, k, X, R, P)
-            if ok.any():
+            if ok.any() and not tk.guard.either:
                 # Only where the source mode's flow crosses into the guard.
                 with np.errstate(all="ignore"):
                     rate = compiled.guard_rates[k](np.zeros(Xs.shape[1]), Xs, R, P)
