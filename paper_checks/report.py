@@ -8,7 +8,7 @@ import textwrap
 from collections import Counter
 from typing import Sequence
 
-from .outcome import STATUSES
+from .outcome import DOES_NOT_HOLD, STATUSES
 from .registry import Result
 
 WIDTH = 100
@@ -38,6 +38,14 @@ def format_summary(results: Sequence[Result], seconds: float) -> str:
             f"{len(bad)} not [{seconds:.1f} s]"]
     text += [f"  unexpected: {r.check.key} ({r.outcome.number}): {r.outcome.status}, "
              f"recorded {r.check.expected}" for r in bad]
+    recorded = sum(1 for r in results
+                   if r.outcome.status == DOES_NOT_HOLD and r.as_expected)
+    if recorded:
+        text.append(f"  The {recorded} {DOES_NOT_HOLD} outcome"
+                    f"{'s are' if recorded != 1 else ' is'} expected: each is a claim "
+                    "of the paper that the check shows false as stated (recorded so, "
+                    "see docs/paper.md), not a failure of the toolkit; the exit status "
+                    "is 0 when every outcome is as recorded.")
     return "\n".join(text)
 
 

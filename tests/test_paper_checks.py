@@ -52,6 +52,9 @@ def test_reports_written(quick_run):
     _, out, report = quick_run
     md = (out / "checks.md").read_text(encoding="utf-8")
     assert all(f"`{c.key}`" in md for c in REGISTRY)
+    held_not = sum(c["status"] == DOES_NOT_HOLD for c in report["checks"])
+    assert held_not > 0
+    assert f"The {held_not} DOES NOT HOLD outcomes are expected" in md
     assert "Clopper-Pearson" in (out / "montecarlo.md").read_text(encoding="utf-8")
     assert report["quick"] is True and report["samples"] == 50
 

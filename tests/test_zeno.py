@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hybrid import compile_automaton, load, simulate
-from verify.zeno import (REGULARISATIONS, ZenoOptions, analyze_run, fit_accumulation,
+from verify.zeno import (ZenoOptions, analyze_run, fit_accumulation,
                          structural_check, summarize)
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
@@ -77,6 +77,11 @@ def test_bouncing_ball_zeno_time_matches_the_closed_form(e, h0):
     assert np.allclose(tr.jump_times[:n], ball_times(h0, 9.81, e, n), rtol=1e-7)
     # The ball leaks through the floor after t_Z: no jump after it.
     assert tr.jump_times[-1] <= tz + 1e-6
+    # Advice for a bouncing ball names its bounce, and nothing of switching modes.
+    transition = tr.jumps[0].transition
+    assert run.burst_transitions == (transition,)
+    assert res.regularisations[0].startswith(f"a rest mode: fire {transition} ")
+    assert not any("hysteresis" in r or "obstacle" in r for r in res.regularisations)
 
 
 def test_ball_with_an_invariant_stops_and_is_still_zeno():
@@ -111,7 +116,10 @@ def test_relay_is_flagged_in_bounded_time():
     # Each jump state lies just past x = 0, so the relay switches every ~1e-10 s.
     assert res.verdict == "fail" and res.kind == "chatter"
     assert run.chatter.t_start == pytest.approx(1.0, abs=1e-6)   # 0 reached at |x0|
-    assert res.regularisations == REGULARISATIONS
+    # advice that names the relay's own modes, none about other models
+    a, b = run.chatter.modes
+    assert res.regularisations[0].startswith(f"hysteresis: switch {a}->{b} at g <= 0")
+    assert not any("obstacle" in r or "paper" in r for r in res.regularisations)
 
 
 def test_instant_loop_is_flagged_with_its_cycle_named():

@@ -76,7 +76,7 @@ from .findings import Accumulation, Chatter, InstantEdge, InstantLoop, ZenoRun
 from .guards import jump_resolution
 from .instant import instant_loop
 from .options import ZenoOptions
-from .result import REGULARISATIONS, ZenoResult, summarize
+from .result import ZenoResult, regularisations, summarize
 from .runs import ZenoConsumer, analyze_run, campaign_evidence
 from .structural import structural_check
 from .tuning import (BOUNDARY_TOL, CHATTER_JUMPS, END_JUMPS, EPS, EVENT_TOL,
@@ -90,7 +90,7 @@ __all__ = ["ZenoOptions", "Accumulation", "Chatter", "InstantLoop", "ZenoRun",
            "InstantEdge", "ZenoResult", "ZenoConsumer", "fit_accumulation",
            "find_accumulations", "find_chatter", "instant_loop", "analyze_run",
            "structural_check", "campaign_evidence", "summarize", "jump_resolution",
-           "REGULARISATIONS", "SCENARIO_SAMPLES", "ZENO_LIKE_STATUSES",
+           "regularisations", "SCENARIO_SAMPLES", "ZENO_LIKE_STATUSES",
            # the tuning constants, as before the split (``verify.zeno.CHATTER_JUMPS``)
            "BOUNDARY_TOL", "CHATTER_JUMPS", "END_JUMPS", "EPS", "EVENT_TOL",
            "EVIDENCE_RUNS", "HOLD_TOL", "INTEGRATION_FACTOR", "MAX_PERIOD", "MIN_DECADES",

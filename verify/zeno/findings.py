@@ -136,6 +136,8 @@ class ZenoRun:
     horizon: float | None = None
     source: str = "zeno"
     continuation: dict | None = None
+    #: Transitions that jump in the reached burst, most frequent first.
+    burst_transitions: tuple[str, ...] = ()
 
     def to_dict(self) -> dict:
         return {"seed": self.seed, "status": self.status, "jumps": self.jumps,

@@ -8,21 +8,78 @@ from typing import Sequence
 from .findings import InstantEdge, ZenoRun
 from .options import ZenoOptions
 
-#: Ways to remove what the check finds, listed in the report whenever it finds
-#: something (references are those of the paper).
-REGULARISATIONS = (
-    "hysteresis: switch A->B at g <= 0 but back B->A only at g >= h > 0 (two "
-    "surfaces), e.g. leave obstacle avoidance at D > R_i + h",
-    "dwell time: a register t_in set by the reset (t_in: t) and `provided: t - t_in "
-    ">= tau` on the way back, so no mode is left sooner than tau seconds",
-    "a third mode, as in the paper: a go-to-goal mode between obstacle avoidance and "
-    "trajectory tracking that is left only when the MLF condition holds",
-    "temporal regularisation (Johansson et al., ref. [7]): a short intermediate mode "
-    "of fixed duration epsilon at each switch",
-    "for a sliding surface: a mode with the sliding (Filippov) dynamics on the "
-    "surface (Egerstedt et al., ref. [6]) -- the paper avoids it as it mixes two "
-    "controllers in one mode",
-)
+#: Ways to remove each kind of finding, as templates filled in with the model's own
+#: modes and transitions (:func:`regularisations`).  Each says what to write in the
+#: file.
+_ADVICE = {
+    "zeno": (
+        "a rest mode: fire {transition} only while the jump is large enough "
+        "(`provided:` on a speed or gap above a threshold) and add a transition to a "
+        "mode with zero flow otherwise -- what the physical system does at its "
+        "accumulation time",
+        "a dwell time: a register t_in set by the reset (t_in: t) and `provided: t - "
+        "t_in >= tau` on {transition}, so that jumps are at least tau seconds apart",
+        "a horizon below the accumulation time (t_Z above): the model is valid up to "
+        "t_Z only",
+        "temporal regularisation (Johansson, Egerstedt, Lygeros and Sastry, Systems "
+        "& Control Letters 38, 1999): a short intermediate mode of fixed duration "
+        "epsilon at each jump",
+    ),
+    "chatter": (
+        "hysteresis: switch {a}->{b} at g <= 0 but back {b}->{a} only at g >= h > 0 "
+        "(two surfaces instead of one)",
+        "a dwell time: a register t_in set by the reset (t_in: t) and `provided: t - "
+        "t_in >= tau` on the way back, so that neither {a} nor {b} is left sooner than "
+        "tau seconds",
+        "a third mode between {a} and {b}, left only when a condition that cannot "
+        "hold again at once is met (e.g. a Lyapunov function has decreased)",
+        "temporal regularisation (Johansson et al., 1999): a short intermediate mode "
+        "of fixed duration epsilon at each switch",
+        "for a sliding surface: a mode with the sliding (Filippov) dynamics on the "
+        "surface, entered where both flows push toward it",
+    ),
+    "zeno_instant": (
+        "a reset that lands past the next guard's surface, not inside it: change the "
+        "reset of {transition} or the guard of the transition that fires after it",
+        "`provided:` on the transition that fires right after {transition}, false "
+        "where the reset lands",
+        "a dwell time: a register t_in set by the reset (t_in: t) and `provided: t - "
+        "t_in >= tau` on the next transition",
+    ),
+}
+#: Advice when only possible instant loops (not proven) were found.
+_LOOP_ADVICE = _ADVICE["zeno_instant"]
+
+
+def regularisations(kind: str, worst: ZenoRun | None = None,
+                    cycles: Sequence[Sequence[str]] = ()) -> tuple[str, ...]:
+    """Ways to remove a finding of ``kind``, naming the model's own modes and
+    transitions (those of the worst run's burst, chatter or loop).
+
+    Parameters
+    ----------
+    kind : "zeno", "chatter", "zeno_instant" (or another kind: no advice unless
+        ``cycles`` lists possible instant loops)
+    worst : the run the finding comes from, optional
+    cycles : possible instant loops (transition names)
+
+    Returns
+    -------
+    tuple of str
+    """
+    names = {"transition": "the transition that jumps", "a": "A", "b": "B"}
+    if kind == "chatter" and worst is not None and worst.chatter is not None:
+        names.update(a=worst.chatter.modes[0], b=worst.chatter.modes[1],
+                     transition=worst.chatter.transitions[0])
+    elif kind == "zeno" and worst is not None and worst.accumulation is not None:
+        if worst.burst_transitions:
+            names["transition"] = worst.burst_transitions[0]
+    elif kind == "zeno_instant" and worst is not None and worst.instant is not None:
+        names["transition"] = worst.instant.cycle[0]
+    elif cycles:
+        names["transition"] = cycles[0][0]
+        return tuple(t.format(**names) for t in _LOOP_ADVICE)
+    return tuple(t.format(**names) for t in _ADVICE.get(kind, ()))
 
 
 @dataclass(frozen=True)
@@ -159,14 +216,16 @@ def summarize(runs: Sequence[ZenoRun], options: ZenoOptions, *,
         zt = worst_run.accumulation.zeno_time
         zerr = worst_run.accumulation.zeno_time_error
     sampled, sampled_text = _sampled(runs, options)
+    advice = regularisations(kind, worst_run, cycles) if verdict != "pass" or cycles \
+        else ()
     text = _explain(runs, worst_run, kind, counts, options, edges, cycles, definite,
-                    sampled_text)
+                    sampled_text, advice)
     return ZenoResult(
         verdict=verdict, kind=kind, zeno_time=zt, zeno_time_error=zerr,
         jumps=max((r.jumps for r in runs), default=0), samples=len(runs),
         horizon=options.horizon, counts=counts, worst=worst, edges=tuple(edges),
         cycles=tuple(cycles), notes=tuple(notes),
-        regularisations=REGULARISATIONS if verdict != "pass" or cycles else (),
+        regularisations=advice,
         method=("trace analysis (geometric fit of inter-jump intervals over every "
                 "period up to 64 and every burst, Filippov sliding and shrinking dwell "
                 "for chatter, instant loops) and structural check of guards after "
@@ -198,7 +257,7 @@ def _edge(edges, u, v) -> InstantEdge:
 
 
 def _explain(runs, worst, kind, counts, options, edges, cycles, definite,
-             sampled_text="") -> str:
+             sampled_text="", advice=()) -> str:
     parts = [f"{len(runs)} run{'s' if len(runs) != 1 else ''}: "
              + ", ".join(f"{v} {k}" for k, v in counts.items() if v) + "."]
     if sampled_text:
@@ -258,6 +317,6 @@ def _explain(runs, worst, kind, counts, options, edges, cycles, definite,
         parts.append("Possible instant loops: "
                      + "; ".join(" -> ".join(c) for c in cycles)
                      + (" (proven to fire at once)" if definite else "") + ".")
-    if kind != "none":
-        parts.append("Regularisations: " + " | ".join(REGULARISATIONS) + ".")
+    if advice:
+        parts.append("To remove it: " + " | ".join(advice) + ".")
     return " ".join(parts)

@@ -94,7 +94,18 @@ def analyze_run(compiled: CompiledAutomaton, trace: Trace, options: ZenoOptions,
                    horizon=float(options.horizon if horizon is None else horizon),
                    source=source,
                    continuation=(_continuation(trace, reached[0], accs)
-                                 if kind == "zeno" else None))
+                                 if kind == "zeno" else None),
+                   burst_transitions=(_burst_transitions(trace, reached[0])
+                                      if kind == "zeno" else ()))
+
+
+def _burst_transitions(trace: Trace, acc: Accumulation) -> tuple[str, ...]:
+    """The transitions that jump in a burst, most frequent first (ties by name)."""
+    counts: dict[str, int] = {}
+    for jp in trace.jumps:
+        if acc.t_first <= jp.t <= acc.t_last:
+            counts[jp.transition] = counts.get(jp.transition, 0) + 1
+    return tuple(sorted(counts, key=lambda n: (-counts[n], n)))
 
 
 def _continuation(trace: Trace, acc: Accumulation, accs: Sequence[Accumulation]
