@@ -35,7 +35,7 @@ def test_simulate_csv_to_file(tmp_path):
     assert main(["simulate", BALL, "--horizon", "2", "--format", "csv",
                  "--out", str(out)]) == 0
     lines = out.read_text().splitlines()
-    assert lines[0].startswith("t,j,mode,h,v")
+    assert lines[0] == "t,j,mode,point,h,v,n"
     assert float(lines[-1].split(",")[0]) == 2.0
 
 

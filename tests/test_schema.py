@@ -103,10 +103,13 @@ REPORTS = {
     "decay_expect_zeno": lambda: verify.check(DATA / "expect" / "decay_expect_zeno.yaml"),
     # convergence with a certified bound, certificates and a worst entry
     "convergence": lambda: verify.check(DATA / "checks_decay.yaml", samples=3),
-    # what the analyzers cannot write on these files
+    # what the analyzers cannot write on these files; a campaign that lost a worker
     "made_up": lambda: Report("made-up", (
         UnavailableResult("lyapunov", "analyzer not available"), CommonRefuted()),
-        source="x.yaml", notes=("a note",)),
+        source="x.yaml", notes=("a note",), campaigns=(
+            {"checks": ["mlf"], "runs": 4000, "seed": 0, "horizon": 2.0,
+             "record": "dense", "seconds": 1.5, "workers": 2,
+             "retried_chunks": [1000, 2000]},)),
 }
 
 
@@ -134,3 +137,4 @@ def test_reports_follow_the_schema(name):
     if name == "made_up":
         assert document["checks"][1]["analyzer_verdict"] == "falsified"
         assert document["checks"][1]["refutes"] is False
+        assert document["simulation"]["campaigns"][0]["retried_chunks"] == [1000, 2000]

@@ -19,6 +19,7 @@ __all__ = ["check", "CheckArguments", "normalise_arguments"]
 import difflib
 import math
 import os
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Iterable, Mapping
@@ -26,7 +27,10 @@ from typing import Any, Iterable, Mapping
 from hybrid import HybridAutomaton, from_dict, load
 from hybrid.limits import MAX_SAMPLES
 
+from . import __version__
+from .campaign import stop_on_signals
 from .check import parse_only, plan_checks, run_checks
+from .checkpoint import Checkpoint, checkpoint_header
 from .report import Report
 from .usage import MAX_SEED, MAX_WORKERS, InvalidArgument, integer_argument
 
@@ -45,6 +49,8 @@ class CheckArguments:
         Local processes for the campaigns (>= 1).
     overrides : mapping of str to float
         Parameter values (``--set``), finite numbers.
+    checkpoint : str or None
+        The checkpoint file's path (``--checkpoint``), or None.
     """
 
     only: tuple[str, ...] | None = None
@@ -52,6 +58,7 @@ class CheckArguments:
     seed: int | None = None
     workers: int = 1
     overrides: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    checkpoint: str | None = None
 
 
 def _overrides(value: Any) -> Mapping[str, float]:
@@ -84,10 +91,26 @@ def _overrides(value: Any) -> Mapping[str, float]:
     return MappingProxyType(out)
 
 
+def _checkpoint_path(value: Any) -> str | None:
+    """``checkpoint`` as a path text (None: no checkpoint)."""
+    if value is None:
+        return None
+    if not isinstance(value, (str, os.PathLike)):
+        raise InvalidArgument("checkpoint", value, "expected a file path (str or "
+                              f"pathlib.Path), got {type(value).__name__}",
+                              example="campaign.ckpt")
+    path = os.fsdecode(os.fspath(value))
+    if not path or path == "-":
+        raise InvalidArgument("checkpoint", value, "expected the path of a file to "
+                              "write the completed chunks to", example="campaign.ckpt")
+    return path
+
+
 def normalise_arguments(*, only: str | Iterable[str] | None = None,
                         samples: int | None = None, seed: int | None = None,
                         workers: int | None = None,
-                        overrides: Mapping[str, float] | None = None) -> CheckArguments:
+                        overrides: Mapping[str, float] | None = None,
+                        checkpoint: str | os.PathLike | None = None) -> CheckArguments:
     """Validate and normalise the arguments of :func:`check`.
 
     Raises
@@ -104,7 +127,7 @@ def normalise_arguments(*, only: str | Iterable[str] | None = None,
             "seed", seed, 0, MAX_SEED - 1, what="a seed (an integer)", example=0),
         workers=1 if workers is None else integer_argument(
             "workers", workers, 1, MAX_WORKERS, example=2),
-        overrides=_overrides(overrides))
+        overrides=_overrides(overrides), checkpoint=_checkpoint_path(checkpoint))
 
 
 def _with_overrides(a: HybridAutomaton, overrides: Mapping[str, float]
@@ -151,11 +174,28 @@ def _automaton(spec: Any) -> tuple[HybridAutomaton, str]:
                           f"as a file, got {type(spec).__name__}")
 
 
+def _open_checkpoint(args: CheckArguments, path: str) -> Checkpoint | None:
+    """The checkpoint of ``args`` for the automaton file ``path`` (None without one);
+    its header (toolkit version, the file's sha256, the options that change results)
+    must match a stored one (:mod:`verify.checkpoint`)."""
+    if args.checkpoint is None:
+        return None
+    if not path:
+        raise InvalidArgument("checkpoint", args.checkpoint, "needs the automaton as a "
+                              "file path (the checkpoint records the sha256 of the "
+                              "file's content), not a loaded automaton or a mapping")
+    header = checkpoint_header(version=__version__, path=path, only=args.only,
+                               samples=args.samples, seed=args.seed,
+                               overrides=args.overrides)
+    return Checkpoint.open(args.checkpoint, header)
+
+
 def check(path_or_automaton: str | os.PathLike | HybridAutomaton | Mapping[str, Any], *,
           only: str | Iterable[str] | None = None, samples: int | None = None,
           seed: int | None = None, workers: int | None = None,
           overrides: Mapping[str, float] | None = None,
-          progress: bool | None = False) -> Report:
+          progress: bool | None = False,
+          checkpoint: str | os.PathLike | None = None) -> Report:
     """Run the checks of an automaton, as ``verify check`` does.
 
     Parameters
@@ -178,6 +218,13 @@ def check(path_or_automaton: str | os.PathLike | HybridAutomaton | Mapping[str, 
     progress : bool or None
         A progress bar on stderr; None: when stderr is a terminal (the command line's
         default).  Default False.
+    checkpoint : path, optional
+        ``--checkpoint FILE``: completed chunks of the Monte-Carlo campaigns are saved
+        there as they complete, and a call with the same file, automaton file and
+        options resumes (the report is the one of an uninterrupted call).  The file is
+        kept afterwards.  With a checkpoint, SIGINT and SIGTERM stop the campaign
+        (workers included) and raise :class:`verify.campaign.CampaignInterrupted`
+        once the checkpoint is written (docs/checks.md, Long campaigns).
 
     Returns
     -------
@@ -193,13 +240,22 @@ def check(path_or_automaton: str | os.PathLike | HybridAutomaton | Mapping[str, 
         expected an integer from 1 to 10,000,000 ...``).
     hybrid.ModelError
         A bad file or ``checks`` section (file:line:col: field: message).
+    verify.checkpoint.CheckpointMismatch
+        A checkpoint of another automaton file, options or toolkit version (an
+        ``InvalidArgument`` naming the path and what differs).
+    verify.campaign.CampaignInterrupted, verify.campaign.ChunkFailed
+        An interrupted campaign; a chunk whose worker process kept dying.
     """
     args = normalise_arguments(only=only, samples=samples, seed=seed, workers=workers,
-                               overrides=overrides)
+                               overrides=overrides, checkpoint=checkpoint)
     if progress is not None and not isinstance(progress, bool):
         raise InvalidArgument("progress", progress, "expected True, False or None")
     automaton, path = _automaton(path_or_automaton)
     automaton = _with_overrides(automaton, args.overrides)
     plan = plan_checks(automaton, only=args.only, samples=args.samples, seed=args.seed)
-    return run_checks(automaton, plan, path=path, overrides=dict(args.overrides),
-                      workers=args.workers, progress=progress)
+    store = _open_checkpoint(args, path if isinstance(path_or_automaton,
+                                                      (str, os.PathLike)) else "")
+    # With a checkpoint, SIGTERM (not only Ctrl-C) saves what was done and stops.
+    with stop_on_signals() if store is not None else nullcontext():
+        return run_checks(automaton, plan, path=path, overrides=dict(args.overrides),
+                          workers=args.workers, progress=progress, checkpoint=store)

@@ -42,7 +42,8 @@ from hybrid.limits import MAX_SAMPLES
 from . import convergence as _conv
 from . import mlf as _mlf
 from . import zeno as _zeno
-from .campaign import run_campaign
+from .campaign import quiet_worker_signals, run_campaign, signals_blocked
+from .checkpoint import Checkpoint
 from .report import EXPECT_VERDICTS, ZENO_KINDS, Report, UnavailableResult
 from .stats import SPRT
 from .usage import InvalidArgument
@@ -431,10 +432,14 @@ def plan_checks(a: HybridAutomaton, *, only: str | Iterable[str] | None = None,
         mode = s.mode_name(s.text("mode"), "mode")
         target = s.text("target")
         try:
-            parse_guard(target, a.symbols)
+            crossing = parse_guard(target, a.symbols).either
         except Exception as exc:  # noqa: BLE001 - the expression error's own message
             raise s.error(f"target {target!r}: {exc} (expected one comparison, e.g. "
                           f"\"d <= dmin\")", "target") from None
+        if crossing:
+            raise s.error(f"target {target!r}: `==` is a surface, not a set a run can "
+                          "be in; expected one comparison with < <= > >=, e.g. "
+                          "\"d <= dmin\"", "target")
         domain = None
         if s.has("domain"):
             raw = s.raw["domain"]
@@ -544,7 +549,8 @@ class _Lyapunov:
             ctx = multiprocessing.get_context("fork")
             self.pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx,
                                             initializer=_limit_memory)
-            self.future = self.pool.submit(_background_job)
+            with signals_blocked():            # the helper is forked in here
+                self.future = self.pool.submit(_background_job)
             self.started = time.perf_counter()
 
     def hard_limit(self) -> float:
@@ -577,13 +583,14 @@ class _Lyapunov:
                     "the analysis process died (it exceeded its memory limit of "
                     f"{LYAPUNOV_MEMORY_BYTES / 2**30:.0f} GiB?); simplify V or the "
                     "flow")),)
+            except KeyboardInterrupt:
+                stopped = True                 # not waiting for the analysis to end
+                raise
             except Exception:  # noqa: BLE001 - e.g. unpicklable results: run here
                 self.results = None
             finally:
                 if stopped:
-                    for proc in list(getattr(self.pool, "_processes", {}).values()):
-                        proc.kill()
-                    self.pool.shutdown(wait=False, cancel_futures=True)
+                    self.stop()
                 else:
                     self.pool.shutdown(wait=True)
                 _BACKGROUND.clear()
@@ -591,10 +598,20 @@ class _Lyapunov:
             self.results = _lyapunov_results(self.a, self.options)
         return self.results
 
+    def stop(self) -> None:
+        """Kill the helper process (past its limit, or when the check is interrupted)."""
+        if self.pool is None:
+            return
+        for proc in list((getattr(self.pool, "_processes", None) or {}).values()):
+            proc.kill()
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        _BACKGROUND.clear()
+
 
 def _limit_memory() -> None:
     """Cap the analysis process's address space (a MemoryError there, not a machine
-    brought to its knees)."""
+    brought to its knees); Ctrl-C is for the main process, which stops this one."""
+    quiet_worker_signals()
     try:
         import resource  # noqa: PLC0415 - POSIX only
         soft, hard = resource.getrlimit(resource.RLIMIT_AS)
@@ -605,26 +622,13 @@ def _limit_memory() -> None:
         pass
 
 
-def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
-               overrides: Mapping[str, float] | None = None, workers: int = 1,
-               progress: bool | None = None,
-               compiled: CompiledAutomaton | None = None) -> Report:
-    """Run the planned checks and assemble the report.
-
-    Parameters
-    ----------
-    a : HybridAutomaton (with ``--set`` applied)
-    plan : Plan
-    path, overrides : the file and ``--set`` values (replay commands, workers).
-    workers : local processes for the campaigns.
-    progress : progress bar on stderr (None: when stderr is a terminal).
-    """
-    t_start = time.perf_counter()
-    overrides = dict(overrides or {})
-    a, _ = split_expectations(a)          # the analyzers validate their sections
-    compiled = compiled or compile_automaton(a)
+def _analyse(a: HybridAutomaton, plan: Plan, compiled: CompiledAutomaton,
+             lyap: "_Lyapunov | None", *, path: str, overrides: dict[str, float],
+             workers: int, progress: bool | None, checkpoint: Checkpoint | None
+             ) -> tuple[list, list[dict]]:
+    """The campaigns and the analyzers of :func:`run_checks`: (results per check,
+    the report's campaign records)."""
     results = []
-    lyap = _Lyapunov(a, LYAPUNOV_IN_BACKGROUND) if plan.lyapunov else None
     consumers: list[tuple[str, Any, Any]] = []
     if plan.mlf is not None:
         consumers.append(("mlf", _mlf.MLFConsumer(plan.mlf), plan.mlf))
@@ -646,13 +650,16 @@ def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
         label = "verify check " + "+".join(m[0] for m in members)
         res = run_campaign(compiled, [m[1] for m in members], seed=seed, horizon=horizon,
                            workers=workers, path=path or None, overrides=overrides,
-                           progress=progress, label=label)
+                           progress=progress, label=label, checkpoint=checkpoint)
         for (name, _, _), recs in zip(members, res.records):
             records[name] = recs
             campaign_seconds[name] = res.seconds
         campaigns.append({"checks": [m[0] for m in members], "runs": res.runs,
                           "seed": seed, "horizon": horizon, "record": res.record,
                           "seconds": res.seconds, "workers": res.workers})
+        if res.retried:
+            # Only after a fault: an unfaulted report stays as it always was.
+            campaigns[-1]["retried_chunks"] = list(res.retried)
 
     def replay_for(horizon):
         return lambda s: replay_commands(path or a.source, overrides, s, horizon)
@@ -687,6 +694,46 @@ def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
         results.append(("convergence", (r,)))
     if lyap is not None:
         results.append(("lyapunov", lyap.collect()))
+    return results, campaigns
+
+
+def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
+               overrides: Mapping[str, float] | None = None, workers: int = 1,
+               progress: bool | None = None,
+               compiled: CompiledAutomaton | None = None,
+               checkpoint: Checkpoint | None = None) -> Report:
+    """Run the planned checks and assemble the report.
+
+    Parameters
+    ----------
+    a : HybridAutomaton (with ``--set`` applied)
+    plan : Plan
+    path, overrides : the file and ``--set`` values (replay commands, workers).
+    workers : local processes for the campaigns.
+    progress : progress bar on stderr (None: when stderr is a terminal).
+    checkpoint : completed chunks of the campaigns are saved there, and those it has
+        are not simulated again (:mod:`verify.checkpoint`).
+
+    Raises
+    ------
+    verify.campaign.CampaignInterrupted, verify.campaign.ChunkFailed
+        See :func:`verify.campaign.run_campaign`; the lyapunov helper process is
+        stopped first.
+    """
+    t_start = time.perf_counter()
+    overrides = dict(overrides or {})
+    a, _ = split_expectations(a)          # the analyzers validate their sections
+    compiled = compiled or compile_automaton(a)
+    lyap = _Lyapunov(a, LYAPUNOV_IN_BACKGROUND) if plan.lyapunov else None
+    try:
+        results, campaigns = _analyse(a, plan, compiled, lyap, path=path,
+                                      overrides=overrides, workers=workers,
+                                      progress=progress, checkpoint=checkpoint)
+    except BaseException:
+        # An interrupt or an error: the helper process must not outlive the check.
+        if lyap is not None:
+            lyap.stop()
+        raise
     order = {n: k for k, n in enumerate(CHECK_NAMES)}
     flat = tuple(r for _, rs in sorted(results, key=lambda x: order[x[0]]) for r in rs)
     notes = ()

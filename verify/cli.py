@@ -2,12 +2,15 @@
 
     verify check FILE [--only ...] [--samples N] [--seed S] [--set NAME=VALUE ...]
                       [--format text|markdown|json] [--workers N] [--quiet] [--out PATH]
-    verify simulate FILE [--horizon T] [--seed S] [--set ...] [--format json|csv]
+                      [--checkpoint FILE]
+    verify simulate FILE [--horizon T] [--seed S] [--set ...] [--dt STEP] [--format json|csv]
                       [--out PATH]
     verify plot FILE [--horizon T] [--seed S] [--set ...] [--out PNG|SVG|PDF]
 
 Exit status: 0 every check passed; 1 a property was refuted; 3 nothing refuted but
-something undecided; 2 bad input or usage (the message names file, line and field).
+something undecided; 2 bad input or usage (the message names file, line and field);
+4 internal error (a bug, or a campaign chunk whose worker process kept dying); 130 and
+143 interrupted by SIGINT (Ctrl-C) and SIGTERM (``--checkpoint FILE`` resumes).
 ``--out -`` writes to standard output; how files are written: :mod:`verify.output`.
 ``verify check`` is :func:`verify.api.check` (the arguments are validated there, once,
 for Python and the command line) followed by the report.
@@ -15,13 +18,15 @@ for Python and the command line) followed by the report.
 from __future__ import annotations
 
 __all__ = ["main", "build_parser", "EXIT_PASS", "EXIT_FAIL", "EXIT_USAGE",
-           "EXIT_UNKNOWN", "UsageError", "write_atomically"]
+           "EXIT_UNKNOWN", "EXIT_INTERNAL", "EXIT_SIGNAL_BASE", "UsageError",
+           "write_atomically"]
 
 import argparse
 import csv
 import io
 import json
 import os
+import signal
 import sys
 from importlib import metadata
 from typing import Sequence
@@ -30,10 +35,13 @@ from hybrid import HybridError, compile_automaton, load, simulate
 from hybrid.limits import MAX_SAMPLES
 from hybrid.scenario import simulate_scenario
 
+from .campaign import CampaignInterrupted, ChunkFailed, stop_on_signals
 from .output import check_output_path, write_atomically, write_output
-from .usage import (EXIT_FAIL, EXIT_PASS, EXIT_UNKNOWN, EXIT_USAGE, MAX_SEED, MAX_WORKERS,
-                    InvalidArgument, UsageError, integer_argument)
+from .usage import (EXIT_FAIL, EXIT_INTERNAL, EXIT_PASS, EXIT_SIGNAL_BASE, EXIT_UNKNOWN,
+                    EXIT_USAGE, MAX_SEED, MAX_WORKERS, InvalidArgument, UsageError,
+                    integer_argument)
 from .usage import parse_set as _parse_set
+
 
 
 def _positive(kind, maximum=None):
@@ -86,11 +94,13 @@ detected, convergence times bounded."""
 EPILOG = """\
 exit status of `verify check`: 0 every check passed (or met its `expect`), 1 a
 property was refuted or an expected outcome did not come, 3 nothing refuted but
-something undecided, 2 bad input or usage (the message names file, line and field).
+something undecided, 2 bad input or usage (the message names file, line and field),
+4 internal error, 130/143 interrupted (SIGINT/SIGTERM; --checkpoint FILE resumes).
 
 examples:
   verify check sims/robot/three_mode.yaml
   verify check FILE --only zeno --samples 50 --format markdown --out report.md
+  verify check FILE --samples 20000 --workers 2 --checkpoint run.ckpt   # resumable
   verify simulate FILE --seed 17 --horizon 40        # replay run 17 of a campaign
   verify plot FILE --seed 17 --out run17.png
 
@@ -125,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run the analyzers of the file's `checks` section (or the "
                     "defaults) and report one verdict per check with its evidence "
                     "(docs/checks.md). Exit status 0 pass, 1 fail, 3 unknown, 2 bad "
-                    "input.")
+                    "input, 4 internal error, 130/143 interrupted.")
     common(c)
     c.add_argument("--only", default=None, metavar="CHECKS",
                    help="run only these checks, comma-separated, among lyapunov, mlf, "
@@ -148,6 +158,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "terminal)")
     c.add_argument("--out", default=None, metavar="PATH",
                    help="also write the report to PATH, atomically (- : stdout only)")
+    c.add_argument("--checkpoint", default=None, metavar="FILE",
+                   help="save the completed chunks of the Monte-Carlo campaigns in "
+                        "FILE as they complete; the same command with the same FILE "
+                        "resumes an interrupted run (FILE is kept; a checkpoint of "
+                        "another file, options or version is refused)")
 
     s = sub.add_parser("simulate", help="simulate one run and print its trace",
                        description="Simulate one run (the file's initial state, or run "
@@ -159,8 +174,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replay run S of a Monte-Carlo campaign: the scenario draw of "
                         "run seed S (default: the file's initial state)")
     s.add_argument("--format", choices=("json", "csv"), default="json",
-                   help="json (default: segments, jumps, final state) or csv (one row "
-                        "per output point: t, j, mode, state, registers)")
+                   help="json (default: status, initial state, jumps, final state and "
+                        "the trajectory) or csv (a header, then one row per point: t, "
+                        "j, mode, point, the states, the registers)")
+    s.add_argument("--dt", type=_positive(float), default=None, metavar="STEP",
+                   help="points every STEP seconds on the dense output, plus every "
+                        "jump's state before and after (default: the integrator's "
+                        "step ends)")
     s.add_argument("--out", default=None, metavar="PATH",
                    help="write the trace to PATH, atomically, instead of stdout (-: "
                         "stdout)")
@@ -192,23 +212,30 @@ def _one_run(args):
     return compiled, result.trace(0)
 
 
-def _csv(trace) -> str:
+def _csv(points) -> str:
+    """``points`` (:class:`hybrid.samples.Samples`) as CSV, numbers in full
+    precision (``repr``), a header first."""
     buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(["t", "j", "mode", *trace.state_names, *trace.register_names])
-    for seg in trace.segments:
-        t, x = seg.sample(1)
-        for ti, xi in zip(t, x):
-            w.writerow([repr(float(ti)), seg.j, seg.mode, *map(repr, map(float, xi)),
-                        *map(repr, map(float, seg.registers))])
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(points.columns)
+    for row in points.rows():
+        w.writerow([repr(v) if isinstance(v, float) else v for v in row])
     return buf.getvalue()
 
 
 def cmd_simulate(args) -> int:
     check_output_path(args.out)
+    from hybrid.samples import sample_trace
     _, trace = _one_run(args)
-    text = (json.dumps(trace.to_dict(), indent=1) + "\n" if args.format == "json"
-            else _csv(trace))
+    try:
+        points = sample_trace(trace, args.dt)
+    except ValueError as exc:
+        raise UsageError(f"--dt {args.dt:g}: {str(exc).partition(': ')[2]}") from None
+    if args.format == "json":
+        text = json.dumps({**trace.to_dict(), "trajectory": points.to_dict()},
+                          indent=1) + "\n"
+    else:
+        text = _csv(points)
     if args.out is not None:
         write_output(args.out, text.encode())
     else:
@@ -233,18 +260,37 @@ def cmd_plot(args) -> int:
 
 def cmd_check(args) -> int:
     """``verify check``: :func:`verify.api.check` (the Python entry point), then the
-    report on stdout and in ``--out``."""
+    report on stdout and in ``--out``.  SIGINT and SIGTERM stop it cleanly
+    (:func:`verify.campaign.stop_on_signals`; :func:`main` reports them)."""
     check_output_path(getattr(args, "out", None))
-    from .api import check  # noqa: PLC0415 - the analyzers load on use (fast --help)
-    report = check(args.file, only=args.only, samples=args.samples, seed=args.seed,
-                   workers=args.workers, overrides=_parse_set(args.set),
-                   progress=False if args.quiet else None)
-    text = report.render(getattr(args, "format", None) or "text")
-    sys.stdout.write(text)
-    sys.stdout.flush()
-    if getattr(args, "out", None) not in (None, "-"):   # "-": stdout, written above
-        write_output(args.out, text.encode())
-    return report.exit_code if report.exit_code in (0, 1, 3) else EXIT_USAGE
+    with stop_on_signals():
+        from .api import check  # noqa: PLC0415 - the analyzers load on use (fast --help)
+        report = check(args.file, only=args.only, samples=args.samples, seed=args.seed,
+                       workers=args.workers, overrides=_parse_set(args.set),
+                       progress=False if args.quiet else None,
+                       checkpoint=getattr(args, "checkpoint", None))
+        text = report.render(getattr(args, "format", None) or "text")
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        if getattr(args, "out", None) not in (None, "-"):   # "-": stdout, written above
+            write_output(args.out, text.encode())
+    return report.exit_code if report.exit_code in (0, 1, 3) else EXIT_INTERNAL
+
+
+def _interrupted(args, exc: KeyboardInterrupt) -> int:
+    """Say what an interrupt left (runs done, how to resume); 128 + the signal."""
+    signum = getattr(exc, "signum", signal.SIGINT)
+    if isinstance(exc, CampaignInterrupted):
+        said = str(exc)
+    elif getattr(args, "checkpoint", None):
+        said = (f"interrupted; the completed chunks are in the checkpoint "
+                f"{args.checkpoint}: the same command resumes")
+    elif args.command == "check":
+        said = "interrupted (with --checkpoint FILE an interrupted campaign resumes)"
+    else:
+        said = "interrupted"
+    print(f"verify {args.command}: {said}", file=sys.stderr)
+    return EXIT_SIGNAL_BASE + int(signum)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -270,10 +316,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"verify {args.command}: out of memory (see the limits in "
               "docs/FORMAT.md)", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print(f"verify {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:        # Ctrl-C, SIGINT, SIGTERM
+        return _interrupted(args, exc)
+    except ChunkFailed as exc:
+        print(f"verify {args.command}: internal error: {exc}", file=sys.stderr)
+        return EXIT_INTERNAL
     except Exception as exc:  # noqa: BLE001 - never a traceback on the command line
         print(f"verify {args.command}: internal error: {type(exc).__name__}: {exc} "
               "(please report it with the file)", file=sys.stderr)
-        return EXIT_USAGE
+        return EXIT_INTERNAL

@@ -10,13 +10,19 @@ how to fix it, in Python's spelling (``samples=0: ...``) or the command line's
 """
 from __future__ import annotations
 
-__all__ = ["EXIT_PASS", "EXIT_FAIL", "EXIT_USAGE", "EXIT_UNKNOWN", "UsageError",
+__all__ = ["EXIT_PASS", "EXIT_FAIL", "EXIT_USAGE", "EXIT_UNKNOWN", "EXIT_INTERNAL",
+           "EXIT_SIGNAL_BASE", "UsageError",
            "InvalidArgument", "integer_argument", "parse_set", "MAX_SEED", "MAX_WORKERS"]
 
 import operator
 from typing import Any, Sequence
 
 EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_UNKNOWN = 0, 1, 2, 3
+#: Exit status of an internal error: a bug, or a campaign chunk whose worker process
+#: kept dying (verify.campaign.ChunkFailed); never 1, which means "refuted".
+EXIT_INTERNAL = 4
+#: An interrupted command exits with 128 + the signal: 130 (SIGINT), 143 (SIGTERM).
+EXIT_SIGNAL_BASE = 128
 
 
 class UsageError(Exception):
