@@ -21,6 +21,7 @@ __all__ = ["POINT_KINDS", "Samples", "sample_trace"]
 
 import math
 from dataclasses import dataclass
+from decimal import Decimal
 
 import numpy as np
 
@@ -28,9 +29,10 @@ from . import rk
 from .limits import MAX_OUTPUT_POINTS
 from .trace import Segment, Trace
 
-#: Decimal steps with at most this many digits after the point give grid times
-#: rounded to those digits (beyond, k·dt is kept as computed).
-MAX_GRID_DECIMALS = 12
+#: Decimal steps with at most this many digits after the point give grid times that
+#: are the decimals as written (10**22 is the largest power of ten a double holds
+#: exactly); beyond, k·dt is kept as computed.
+MAX_GRID_DECIMALS = 22
 #: The values of the ``point`` column, in the order a segment gives them.
 POINT_KINDS = ("initial", "after_jump", "sample", "step", "before_jump", "final")
 
@@ -98,42 +100,63 @@ def dense_at(segment: Segment, times: np.ndarray) -> np.ndarray:
     return ys.T
 
 
-def _decimals(dt: float) -> int | None:
-    """Digits after the point of ``dt`` written shortest (0.1 -> 1), None if it has
-    an exponent or more digits than a double resolves."""
-    text = repr(float(dt))
-    if "e" in text or "E" in text:
+def _decimal_step(dt: float) -> tuple[int, int] | None:
+    """(m, d) with dt = m / 10**d as ``dt`` is written shortest (0.1 -> (1, 1),
+    2.5e-05 -> (25, 6)), or None when that is not exact in doubles."""
+    sign, digits, exponent = Decimal(repr(float(dt))).as_tuple()
+    if sign or not isinstance(exponent, int):
         return None
-    digits = len(text.partition(".")[2].rstrip("0"))
-    return digits if digits <= MAX_GRID_DECIMALS else None
+    m = int("".join(map(str, digits)))
+    if exponent >= 0:
+        return (m * 10**exponent, 0) if m * 10**exponent < 2**53 else None
+    return (m, -exponent) if -exponent <= MAX_GRID_DECIMALS else None
 
 
 def _grid(t_start: float, t_end: float, dt: float) -> np.ndarray:
     """Multiples of ``dt`` strictly inside (t_start, t_end).
 
-    For a decimal step the k-th point is the double nearest to k·dt as written
-    (0.3, not 3 * 0.1 = 0.30000000000000004).
+    For a decimal step m / 10**d the k-th point is (k m) / 10**d, one correctly
+    rounded division of exact integers: the double nearest to k·dt as written (0.3,
+    not 3 * 0.1 = 0.30000000000000004).
     """
     first = math.floor(t_start / dt) + 1
     last = math.ceil(t_end / dt) - 1
     if last < first:
         return np.zeros(0)
-    grid = dt * np.arange(first, last + 1, dtype=float)
-    decimals = _decimals(dt)
-    if decimals is not None:
-        grid = np.round(grid, decimals)
+    k = np.arange(first, last + 1, dtype=float)
+    step = _decimal_step(dt)
+    if step is not None and (last + 1) * step[0] < 2**53:
+        grid = (k * step[0]) / float(10 ** step[1])
+    else:
+        grid = dt * k
     return grid[(grid > t_start) & (grid < t_end)]
 
 
-def count_points(trace: Trace, dt: float | None) -> int:
-    """How many rows :func:`sample_trace` gives (before making them)."""
-    total = 0
+def count_points(trace: Trace, dt: float | None) -> float:
+    """About how many rows :func:`sample_trace` gives (before making them; a float,
+    inf when ``dt`` is so small that t / dt overflows)."""
+    total = 0.0
     for seg in trace.segments:
         t_start, t_end = float(seg.t[0]), float(seg.t[-1])
-        inner = (len(seg.t) - 2 if dt is None else
-                 max(0, math.ceil(t_end / dt) - math.floor(t_start / dt) - 1))
-        total += 2 + max(inner, 0)
+        inner = len(seg.t) - 2 if dt is None else (t_end - t_start) / dt + 1
+        total += 2 + max(inner, 0.0)
     return total
+
+
+def _smallest_step(trace: Trace) -> float:
+    """The smallest ``dt`` whose points fit in :data:`MAX_OUTPUT_POINTS`."""
+    fixed = 2 * len(trace.segments)          # each segment's first and last point
+    span = sum(float(seg.t[-1] - seg.t[0]) for seg in trace.segments)
+    room = MAX_OUTPUT_POINTS - fixed
+    return span / room if room > 0 and span > 0 else math.inf
+
+
+def _round_up(value: float, digits: int = 3) -> str:
+    """``value`` rounded up to ``digits`` significant digits, as text."""
+    if not math.isfinite(value) or value <= 0:
+        return repr(value)
+    scale = 10 ** (math.floor(math.log10(value)) - digits + 1)
+    return f"{math.ceil(value / scale) * scale:.{digits}g}"
 
 
 def sample_trace(trace: Trace, dt: float | None = None) -> Samples:
@@ -159,10 +182,12 @@ def sample_trace(trace: Trace, dt: float | None = None) -> Samples:
                                and dt > 0):
         raise ValueError(f"dt={dt!r}: expected a positive number of seconds")
     wanted = count_points(trace, dt)
-    if wanted > MAX_OUTPUT_POINTS:
-        raise ValueError(f"dt={dt!r}: the run would give {wanted:,} points, more than "
+    if not wanted <= MAX_OUTPUT_POINTS:
+        shown = (f"about {wanted:,.0f}" if wanted < 1e15 else
+                 f"about {wanted:.3g}" if math.isfinite(wanted) else "too many")
+        raise ValueError(f"dt={dt!r}: the run would give {shown} points, more than "
                          f"the {MAX_OUTPUT_POINTS:,} an output may have (expected dt "
-                         f">= {trace.t_final / MAX_OUTPUT_POINTS:.3g} s for this run)")
+                         f">= {_round_up(_smallest_step(trace))} s for this run)")
     ts, js, modes, points, xs, rs = [], [], [], [], [], []
     last = len(trace.segments) - 1
     for k, seg in enumerate(trace.segments):

@@ -212,7 +212,9 @@ def test_robot_files_end_to_end(capsys):
     assert code == 0, [(c["check"], c["verdict"]) for c in d["checks"]]
     hard = os.path.join(ROOT, "sims", "robot", "hard_switching.yaml")
     code, out, _ = run(capsys, hard, "--only", "mlf,zeno", "--samples", "5")
-    assert code == 1 and "chatter" in out and "switch_in" in out
+    # the paper's hard switches fail both checks, as the file expects
+    assert code == 0 and "chatter" in out and "switch_in" in out
+    assert out.count("fail (expected)") == 2
 
 
 # ------------------------------------------------------------------ verdict words:

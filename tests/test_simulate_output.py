@@ -91,6 +91,8 @@ def test_without_dt_the_points_are_the_step_ends(capsys):
     (["--dt", "-1"], "--dt"),
     (["--dt", "nan"], "--dt"),
     (["--dt", "1e-12"], "more than the 10,000,000"),
+    (["--dt", "1e-310"], "more than the 10,000,000"),    # t / dt overflows
+    (["--dt", "5e-324"], "more than the 10,000,000"),
 ])
 def test_bad_steps_are_refused_with_exit_2_and_nothing_written(capsys, tmp_path, argv,
                                                                 message):
@@ -127,3 +129,31 @@ def test_samples_lie_on_the_grid_inside_their_segments(dt, horizon):
         x0, v0 = seg.x[0]
         np.testing.assert_allclose(pts.x[mine, 0], x0 + v0 * s - g * s * s / 2,
                                    atol=1e-9)
+
+
+@pytest.mark.parametrize("dt", ["0.00001", "2.5e-05", "0.00003", "0.1", "0.007"])
+def test_grid_times_are_the_decimals_as_written(dt):
+    from decimal import Decimal
+    pts = sample_trace(ball_trace(0.05 if float(dt) < 1e-3 else 2.0), float(dt))
+    times = [t for t, p in zip(pts.t, pts.point) if p == "sample"]
+    assert times
+    for t in times:
+        k = round(t / float(dt))
+        assert t == float(Decimal(k) * Decimal(dt))
+
+
+def test_non_finite_values_are_null_in_the_json(capsys, tmp_path):
+    path = tmp_path / "blowup.yaml"
+    path.write_text("""
+name: blowup
+state: [x]
+modes:
+  a: {flow: {x: x**2}}
+initial: {mode: a, state: {x: 1}}
+simulation: {horizon: 2}
+""")
+    code, out, _ = run_cli(capsys, "simulate", str(path), "--dt", "0.25")
+    assert code == 0
+    data = json.loads(out)          # valid JSON: no bare NaN or Infinity
+    assert data["status"] in ("non_finite", "step_underflow")
+    assert data["final"]["t"] == pytest.approx(1.0, abs=1e-3)   # x = 1/(1 - t)

@@ -125,9 +125,16 @@ scenario:
     oy1: uniform(0.2, 0.6)
     oy2: uniform(-0.7, -0.3)
 
+# The paper's hard switches are the counter-example it improves on: every check below
+# has the outcome the paper reports, recorded with `expect:` (docs/checks.md, Expected
+# verdicts), so `verify check` exits 0 when they come and 1 when anything else does.
 checks:
   lyapunov:
     modes: [TT, OA]
+    # V_OA = e_oa^2/2 in the state variables: V-dot > 0 near the obstacle's centre,
+    # where the plain limit-cycle heading field is singular -- falsified, with the
+    # counterexample re-evaluated
+    expect: {TT: proved, OA: falsified}
     # Trajectory tracking stabilises the set {y = 0, theta = 0}: V_TT says nothing of
     # the progress x along the reference.
     free:
@@ -151,10 +158,12 @@ checks:
     seed: 0
     confidence: 0.95
     modes: [TT]
-    relax: 0.01          # = delta; expected verdict: fail
+    relax: 0.01          # = delta
+    expect: fail         # the switch-in condition fails (Fig. 7)
   zeno:
     samples: 5
-    horizon: 40          # expected verdict: fail (chatter)
+    horizon: 40
+    expect: chatter      # the switches chatter on D = R_2 (Fig. 6)
 
 plot:
   xy: [x, y]

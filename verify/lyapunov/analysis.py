@@ -160,6 +160,9 @@ def _mode_result(automaton: HybridAutomaton, mode: str, options: LyapunovOptions
                          "checked; write V without t")
     if verdict == "proved" and obstacles:
         verdict = "unknown"
+    if verdict == "falsified" and any("has no single value" in o for o in obstacles):
+        # the counterexample holds at a register value the runs may never take
+        verdict = "unknown"
     if not problem.coordinates_valid:
         # V-dot in coordinates that are not shown to be coordinates is not the
         # automaton's: nothing about it is claimed

@@ -44,6 +44,7 @@ from .. import synthesis as syn
 from ..synthesis.exact import _floats, _lyap, _madd, _matmul, _neg, _transpose
 from ..synthesis.solver import MIN_MARGIN, _NoValue, _solve, _val
 from .problem import exact_parameters
+from .registers import register_values
 from .result import LyapunovResult, _jsonable
 from .simplify import _rationalize
 
@@ -122,8 +123,15 @@ def _lower_rational(value: sympy.Expr) -> Fraction:
 def _constants(automaton, options, mode):
     consts = dict(exact_parameters(automaton))
     box = options.domain_for(mode) if options is not None else {}
+    known = register_values(automaton, consts)
     for r, d in zip(automaton.registers, automaton.register_defaults):
-        value = box[r][0] if r in box and box[r][0] == box[r][1] else d
+        if r in box and box[r][0] == box[r][1]:
+            value = box[r][0]
+        elif known.value(r) is not None:
+            consts[symbol(r)] = known.value(r)
+            continue
+        else:
+            value = d      # a register with no single value is refused before
         consts[symbol(r)] = sympy.Rational(repr(float(value))) \
             if not float(value).is_integer() else sympy.Integer(int(value))
     return consts

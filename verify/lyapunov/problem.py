@@ -17,6 +17,7 @@ from hybrid.model import symbol
 from .. import interval as iv
 from .coordinates import _check_inverse
 from .evaluation import _cond_state
+from .registers import register_values, registers_in
 from .simplify import _exact, _ops, _rationalize, _simplify, lie_derivative, polynomial_degree_bound, tree_size
 from .tuning import DEFAULT_HALF_WIDTH, DISPLAY_MAX_OPS, EXACT_PARAMETER_MAX_OPS, MAX_DEGREE, MAX_TREE_NODES, T
 
@@ -81,6 +82,16 @@ class ModeProblem:
         """The equilibrium's E coordinates (NaN for free variables)."""
         return np.array([float(self.x_star[v]) if v in self.x_star else np.nan
                          for v in self.variables])
+
+
+def _mode_expressions(mode, spec, candidate) -> list:
+    """What a mode's proof is about: its flow, its V (the file's, the candidate, or
+    the one in error coordinates) and the error coordinates themselves."""
+    exprs = [*mode.flow, mode.lyapunov, candidate]
+    if spec is not None:
+        exprs += [e for _, e in spec.error] + [e for _, e in spec.inverse]
+        exprs.append(spec.lyapunov)
+    return exprs
 
 
 def exact_parameters(automaton: HybridAutomaton) -> dict[sympy.Symbol, sympy.Expr]:
@@ -201,6 +212,7 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
 
     consts: dict[sympy.Symbol, sympy.Expr] = exact_parameters(automaton)
     wvars: list[sympy.Symbol] = []
+    known = register_values(automaton, consts)
     for r, default in zip(automaton.registers, automaton.register_defaults):
         if r in box_names:
             lo, hi = box_names[r]
@@ -208,8 +220,17 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
                 consts[symbol(r)] = _exact(lo)
             else:
                 wvars.append(symbol(r))
+        elif known.value(r) is not None:
+            consts[symbol(r)] = known.value(r)
         else:
+            # no single value: the default stands in so that the analysis can run,
+            # and the verdict can be neither proved nor falsified (below)
             consts[symbol(r)] = _exact(default)
+    register_gap = known.reason(
+        r for r in registers_in(automaton, _mode_expressions(mode, spec, candidate))
+        if r not in box_names)
+    if register_gap:
+        obstacles.append(register_gap)
 
     def prep(e, what="an expression"):
         x = automaton.expand(e)

@@ -24,6 +24,8 @@ from .. import interval as iv
 from .. import synthesis as syn
 from . import dwell as _dwell
 from ..synthesis.exact import _matmul, _transpose
+from .problem import exact_parameters
+from .registers import register_values, registers_in
 from .result import LyapunovResult, _jsonable
 from .simplify import _exact, _rationalize
 
@@ -33,9 +35,11 @@ def _mode_vars_and_flow(automaton, mode_name, options):
     consts = {symbol(n): _exact(v) for n, v in zip(automaton.parameter_names,
                                                    automaton.parameter_values)}
     box = options.domain_for(mode_name)
+    known = register_values(automaton, consts)
     for r, d in zip(automaton.registers, automaton.register_defaults):
+        # a register with no single value is refused first (_register_gap)
         consts[symbol(r)] = _exact(box[r][0]) if r in box and box[r][0] == box[r][1] \
-            else _exact(d)
+            else known.value(r) if known.value(r) is not None else _exact(d)
     free = options.free_for(mode_name)
     eq = options.equilibrium_for(mode_name)
     state = [symbol(x) for x in automaton.state if x not in free]
@@ -72,8 +76,37 @@ def _synthesize(automaton, mode_name, options):
                   "(the mode is not linear)"}
 
 
+def _register_gap(automaton, modes, options) -> str | None:
+    """Why the switched theorems cannot take the registers the modes use as numbers:
+    a register reset by a transition, started from the state, or given a range."""
+    inside = set(modes)
+    exprs = []
+    for m in modes:
+        exprs += [*automaton.mode(m).flow, automaton.mode(m).lyapunov]
+    for tr in automaton.transitions:
+        if tr.source in inside or tr.target in inside:
+            exprs += [tr.guard.function, tr.provided, *(e for _, e in tr.reset)]
+    used = registers_in(automaton, exprs)
+    ranged = [r for r in used for m in modes
+              if r in options.domain_for(m) and options.domain_for(m)[r][0]
+              != options.domain_for(m)[r][1]]
+    if ranged:
+        return (f"register {ranged[0]} has a range in the domain: the switched "
+                "theorems need every register fixed (a domain [a, a])")
+    known = register_values(automaton, exact_parameters(automaton))
+    return known.reason(r for r in used
+                        if not any(r in options.domain_for(m) for m in modes))
+
+
 def _switched_result(automaton, modes, options) -> LyapunovResult | None:
     t0 = time.perf_counter()
+    gap = _register_gap(automaton, modes, options)
+    if gap:
+        return LyapunovResult(mode=f"{options.switched}({','.join(modes)})",
+                              verdict="unknown", property="none",
+                              method=f"switched={options.switched}", vdot="",
+                              tried=(gap,), obstacles=(gap,),
+                              seconds=time.perf_counter() - t0)
     mats, names = [], []
     var0 = center0 = None
     for m in modes:
@@ -152,8 +185,8 @@ def _uncovered_jumps(automaton, names, skipped) -> list[str]:
         point = {symbol(x): v for x, v in zip(automaton.state, init.state)}
         point.update({symbol(p): _exact(v) for p, v in zip(automaton.parameter_names,
                                                            automaton.parameter_values)})
-        point.update({symbol(r): _exact(d) for r, d in zip(automaton.registers,
-                                                          automaton.register_defaults)})
+        point.update({symbol(r): start for r, start in zip(automaton.registers,
+                                                           init.registers)})
         for k in automaton.transitions_from(init.mode):
             tr = automaton.transitions[k]
             try:
@@ -310,8 +343,9 @@ def _given_quadratics(automaton, names, variables, center):
 def _constants(automaton):
     consts = {symbol(p): _exact(v) for p, v in zip(automaton.parameter_names,
                                                    automaton.parameter_values)}
-    consts.update({symbol(r): _exact(d) for r, d in zip(automaton.registers,
-                                                       automaton.register_defaults)})
+    known = register_values(automaton, consts)
+    consts.update({symbol(r): known.value(r) if known.value(r) is not None else _exact(d)
+                   for r, d in zip(automaton.registers, automaton.register_defaults)})
     return consts
 
 
