@@ -214,7 +214,9 @@ def test_robot_files_end_to_end(capsys):
     code, out, _ = run(capsys, hard, "--only", "mlf,zeno", "--samples", "5")
     # the paper's hard switches fail both checks, as the file expects
     assert code == 0 and "chatter" in out and "switch_in" in out
-    assert out.count("fail (expected)") == 2
+    d_hard = {line.split()[0] for line in out.splitlines()
+              if "fail (expected)" in line and line.split()[0] in ("mlf", "zeno")}
+    assert d_hard == {"mlf", "zeno"}
 
 
 # ------------------------------------------------------------------ verdict words:

@@ -103,13 +103,17 @@ REPORTS = {
     "decay_expect_zeno": lambda: verify.check(DATA / "expect" / "decay_expect_zeno.yaml"),
     # convergence with a certified bound, certificates and a worst entry
     "convergence": lambda: verify.check(DATA / "checks_decay.yaml", samples=3),
-    # what the analyzers cannot write on these files; a campaign that lost a worker
+    # what the analyzers cannot write on these files; a campaign that lost a worker,
+    # and one on a Dask cluster
     "made_up": lambda: Report("made-up", (
         UnavailableResult("lyapunov", "analyzer not available"), CommonRefuted()),
         source="x.yaml", notes=("a note",), campaigns=(
             {"checks": ["mlf"], "runs": 4000, "seed": 0, "horizon": 2.0,
              "record": "dense", "seconds": 1.5, "workers": 2,
-             "retried_chunks": [1000, 2000]},)),
+             "retried_chunks": [1000, 2000]},
+            {"checks": ["zeno"], "runs": 20, "seed": 7, "horizon": 2.0,
+             "record": "jumps", "seconds": 0.5, "workers": 8,
+             "scheduler": "tcp://127.0.0.1:8786"})),
 }
 
 
@@ -138,3 +142,7 @@ def test_reports_follow_the_schema(name):
         assert document["checks"][1]["analyzer_verdict"] == "falsified"
         assert document["checks"][1]["refutes"] is False
         assert document["simulation"]["campaigns"][0]["retried_chunks"] == [1000, 2000]
+        assert document["simulation"]["campaigns"][1]["scheduler"] == \
+            "tcp://127.0.0.1:8786"
+        assert "(8 workers of the Dask scheduler tcp://127.0.0.1:8786)" in \
+            report.to_text()

@@ -31,6 +31,7 @@ from . import __version__
 from .campaign import stop_on_signals
 from .check import parse_only, plan_checks, run_checks
 from .checkpoint import Checkpoint, checkpoint_header
+from .cluster import SCHEDULER_LOCAL, parse_scheduler
 from .report import Report
 from .usage import MAX_SEED, MAX_WORKERS, InvalidArgument, integer_argument
 
@@ -51,6 +52,9 @@ class CheckArguments:
         Parameter values (``--set``), finite numbers.
     checkpoint : str or None
         The checkpoint file's path (``--checkpoint``), or None.
+    scheduler : str, distributed.Client or None
+        The Dask cluster of the campaigns (``--scheduler``): an address
+        ``tcp://HOST:PORT``, "local", a client, or None (local processes).
     """
 
     only: tuple[str, ...] | None = None
@@ -59,6 +63,7 @@ class CheckArguments:
     workers: int = 1
     overrides: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
     checkpoint: str | None = None
+    scheduler: Any = None
 
 
 def _overrides(value: Any) -> Mapping[str, float]:
@@ -110,7 +115,8 @@ def normalise_arguments(*, only: str | Iterable[str] | None = None,
                         samples: int | None = None, seed: int | None = None,
                         workers: int | None = None,
                         overrides: Mapping[str, float] | None = None,
-                        checkpoint: str | os.PathLike | None = None) -> CheckArguments:
+                        checkpoint: str | os.PathLike | None = None,
+                        scheduler: Any = None) -> CheckArguments:
     """Validate and normalise the arguments of :func:`check`.
 
     Raises
@@ -118,6 +124,12 @@ def normalise_arguments(*, only: str | Iterable[str] | None = None,
     verify.usage.InvalidArgument
         Naming the argument and value, what was expected and the fix.
     """
+    scheduler = parse_scheduler(scheduler)
+    if workers is not None and scheduler is not None and scheduler != SCHEDULER_LOCAL:
+        shown = scheduler if isinstance(scheduler, str) else "a distributed.Client"
+        raise InvalidArgument("workers", workers, f"with the scheduler {shown} the "
+                              "campaigns run on the Dask cluster's workers: leave "
+                              "workers out (it is the size of a 'local' cluster only)")
     return CheckArguments(
         only=parse_only(only),
         samples=None if samples is None else integer_argument(
@@ -127,7 +139,8 @@ def normalise_arguments(*, only: str | Iterable[str] | None = None,
             "seed", seed, 0, MAX_SEED - 1, what="a seed (an integer)", example=0),
         workers=1 if workers is None else integer_argument(
             "workers", workers, 1, MAX_WORKERS, example=2),
-        overrides=_overrides(overrides), checkpoint=_checkpoint_path(checkpoint))
+        overrides=_overrides(overrides), checkpoint=_checkpoint_path(checkpoint),
+        scheduler=scheduler)
 
 
 def _with_overrides(a: HybridAutomaton, overrides: Mapping[str, float]
@@ -195,7 +208,8 @@ def check(path_or_automaton: str | os.PathLike | HybridAutomaton | Mapping[str, 
           seed: int | None = None, workers: int | None = None,
           overrides: Mapping[str, float] | None = None,
           progress: bool | None = False,
-          checkpoint: str | os.PathLike | None = None) -> Report:
+          checkpoint: str | os.PathLike | None = None,
+          scheduler: Any = None) -> Report:
     """Run the checks of an automaton, as ``verify check`` does.
 
     Parameters
@@ -225,6 +239,14 @@ def check(path_or_automaton: str | os.PathLike | HybridAutomaton | Mapping[str, 
         kept afterwards.  With a checkpoint, SIGINT and SIGTERM stop the campaign
         (workers included) and raise :class:`verify.campaign.CampaignInterrupted`
         once the checkpoint is written (docs/checks.md, Long campaigns).
+    scheduler : str or distributed.Client, optional
+        ``--scheduler``: run the campaigns' chunks on a Dask cluster, given by its
+        scheduler's address ``"tcp://HOST:PORT"`` (or ``tls://``), ``"local"`` (a
+        local cluster of ``workers`` processes, started and closed for the call) or a
+        ``distributed.Client`` (left open).  The report is the one of a local run,
+        each campaign naming the scheduler (needs ``pip install
+        'hybrid-verify[dask]'``; :mod:`verify.cluster`).  A remote cluster is left
+        running; a checkpoint does not depend on the scheduler.
 
     Returns
     -------
@@ -247,7 +269,8 @@ def check(path_or_automaton: str | os.PathLike | HybridAutomaton | Mapping[str, 
         An interrupted campaign; a chunk whose worker process kept dying.
     """
     args = normalise_arguments(only=only, samples=samples, seed=seed, workers=workers,
-                               overrides=overrides, checkpoint=checkpoint)
+                               overrides=overrides, checkpoint=checkpoint,
+                               scheduler=scheduler)
     if progress is not None and not isinstance(progress, bool):
         raise InvalidArgument("progress", progress, "expected True, False or None")
     automaton, path = _automaton(path_or_automaton)
@@ -258,4 +281,5 @@ def check(path_or_automaton: str | os.PathLike | HybridAutomaton | Mapping[str, 
     # With a checkpoint, SIGTERM (not only Ctrl-C) saves what was done and stops.
     with stop_on_signals() if store is not None else nullcontext():
         return run_checks(automaton, plan, path=path, overrides=dict(args.overrides),
-                          workers=args.workers, progress=progress, checkpoint=store)
+                          workers=args.workers, progress=progress, checkpoint=store,
+                          scheduler=args.scheduler)

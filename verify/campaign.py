@@ -19,7 +19,8 @@ made when it is submitted, so a campaign's memory does not grow with ``samples``
 
 **Faults** (docs/checks.md, Long campaigns).  Chunks run in a
 :class:`ChunkExecutor` (:class:`LocalPool`: local processes; another executor, e.g.
-a cluster's, implements the same few methods).  A worker process that dies
+a Dask cluster's, :class:`verify.cluster.DaskExecutor`, implements the same few
+methods).  A worker process that dies
 (``kill -9``, the out-of-memory killer) breaks the pool: a new pool is made and the
 chunks that were in flight in the broken one are run again, one at a time (so that a
 chunk that kills its worker is told apart from the others), and listed in
@@ -187,7 +188,14 @@ class Progress:
 
 # ---------------------------------------------------------------- faults
 class WorkerLost(Exception):
-    """The process that ran (or was to run) a chunk died: killed, out of memory."""
+    """The process that ran (or was to run) a chunk died: killed, out of memory.
+
+    ``attempts``: the runs of the chunk that this loss ends (1; more when the executor
+    already ran the chunk again on its own, as Dask does before giving up on it)."""
+
+    def __init__(self, message: str = "", attempts: int = 1):
+        super().__init__(message)
+        self.attempts = max(1, int(attempts))
 
 
 class ChunkFailed(RuntimeError):
@@ -314,6 +322,12 @@ class ChunkExecutor(Protocol):
     :attr:`broken` is true every chunk still in flight is lost as well, and
     :meth:`replace` gives fresh workers.  It is used as a context manager: leaving
     the block closes it (killing the workers when the block ends with an exception).
+
+    Optional: ``scheduler`` (the address of the cluster it sends chunks to, named in
+    the report's campaign), and ``rerun(handle) -> bool``: whether the executor itself
+    ran a completed chunk again after a worker died (executors that reschedule on
+    their own, e.g. :class:`verify.cluster.DaskExecutor`); such chunks are listed in
+    :attr:`CampaignResult.retried` like the ones the campaign ran again.
     """
 
     workers: int
@@ -438,6 +452,8 @@ class CampaignResult:
     horizon: float
     record: str
     retried: tuple[int, ...] = ()
+    #: The executor's ``scheduler`` (a Dask cluster's address), None for local ones.
+    scheduler: str | None = None
 
 
 @dataclass(frozen=True)
@@ -553,8 +569,8 @@ class _Campaign:
                 lost += self._collect(executor, executor.wait(pending, every=True),
                                       pending, results, unresolved)
                 executor.replace()
-            for start in lost:
-                failures[start] = failures.get(start, 0) + 1
+            for start in dict.fromkeys(lost):
+                failures[start] = failures.get(start, 0) + lost.count(start)
                 if failures[start] > MAX_CHUNK_RETRIES:
                     seeds = self.seeds_of(start)
                     raise ChunkFailed(None if seeds is None else (seeds[0], seeds[-1]),
@@ -613,9 +629,12 @@ class _Campaign:
             start = pending.pop(handle)
             try:
                 parts = executor.result(handle)
-            except WorkerLost:
-                lost.append(start)
+            except WorkerLost as exc:
+                lost.extend([start] * exc.attempts)     # once per attempt lost
                 continue
+            rerun = getattr(executor, "rerun", None)
+            if rerun is not None and rerun(handle):
+                self.retried.add(start)           # the executor ran it again itself
             results[start] = parts
             self.finished(start, parts)
             self.runs += self.size(start)
@@ -658,7 +677,9 @@ def run_campaign(compiled: CompiledAutomaton, consumers: Sequence[Consumer], *,
         again (and its chunk size is used).
     executor : callable, optional
         ``executor(compiled, workers, path, overrides)`` gives the
-        :class:`ChunkExecutor` of a pooled campaign (default :class:`LocalPool`).
+        :class:`ChunkExecutor` of a pooled campaign (default :class:`LocalPool`, with
+        ``workers > 1``); when given, every campaign with runs uses it, even with one
+        worker (``workers`` is then the executor's: the look-ahead of chunks).
 
     Returns
     -------
@@ -698,13 +719,16 @@ def run_campaign(compiled: CompiledAutomaton, consumers: Sequence[Consumer], *,
         if progress is not False:
             print(f"{label}: resuming from the checkpoint {log.path}: "
                   f"{state.completed} of {total} runs already done", file=sys.stderr)
-    use_pool = workers > 1 and len(state.starts) > 1
+    use_pool = len(state.starts) > 0 if executor is not None else \
+        workers > 1 and len(state.starts) > 1
+    scheduler = None
     try:
         if not use_pool:
             state.run_here(compiled)
         else:
             make = executor or LocalPool
             with make(compiled, workers, path, overrides) as pool:
+                scheduler = getattr(pool, "scheduler", None)
                 state.run_pooled(pool)
     except KeyboardInterrupt as exc:
         raise CampaignInterrupted(getattr(exc, "signum", signal.SIGINT), checks=names,
@@ -719,4 +743,5 @@ def run_campaign(compiled: CompiledAutomaton, consumers: Sequence[Consumer], *,
                           workers=workers if use_pool else 1, seed=seed,
                           horizon=horizon, record=record,
                           retried=tuple(state.seeds_of(s)[0] if seed is not None else s
-                                        for s in sorted(state.retried)))
+                                        for s in sorted(state.retried)),
+                          scheduler=scheduler)

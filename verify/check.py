@@ -31,6 +31,7 @@ import time
 import types
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import nullcontext
 from dataclasses import dataclass, replace
 from types import MappingProxyType
 from typing import Any, Iterable, Mapping
@@ -44,6 +45,7 @@ from . import mlf as _mlf
 from . import zeno as _zeno
 from .campaign import quiet_worker_signals, run_campaign, signals_blocked
 from .checkpoint import Checkpoint
+from .cluster import DaskSession
 from .report import EXPECT_VERDICTS, ZENO_KINDS, Report, UnavailableResult
 from .stats import SPRT
 from .usage import InvalidArgument
@@ -624,10 +626,10 @@ def _limit_memory() -> None:
 
 def _analyse(a: HybridAutomaton, plan: Plan, compiled: CompiledAutomaton,
              lyap: "_Lyapunov | None", *, path: str, overrides: dict[str, float],
-             workers: int, progress: bool | None, checkpoint: Checkpoint | None
-             ) -> tuple[list, list[dict]]:
+             workers: int, progress: bool | None, checkpoint: Checkpoint | None,
+             cluster: DaskSession | None = None) -> tuple[list, list[dict]]:
     """The campaigns and the analyzers of :func:`run_checks`: (results per check,
-    the report's campaign records)."""
+    the report's campaign records); ``cluster``: the campaigns run on its workers."""
     results = []
     consumers: list[tuple[str, Any, Any]] = []
     if plan.mlf is not None:
@@ -649,14 +651,19 @@ def _analyse(a: HybridAutomaton, plan: Plan, compiled: CompiledAutomaton,
     for (seed, horizon), members in groups.items():
         label = "verify check " + "+".join(m[0] for m in members)
         res = run_campaign(compiled, [m[1] for m in members], seed=seed, horizon=horizon,
-                           workers=workers, path=path or None, overrides=overrides,
-                           progress=progress, label=label, checkpoint=checkpoint)
+                           workers=cluster.workers if cluster else workers,
+                           path=path or None, overrides=overrides,
+                           progress=progress, label=label, checkpoint=checkpoint,
+                           executor=cluster.executor if cluster else None)
         for (name, _, _), recs in zip(members, res.records):
             records[name] = recs
             campaign_seconds[name] = res.seconds
         campaigns.append({"checks": [m[0] for m in members], "runs": res.runs,
                           "seed": seed, "horizon": horizon, "record": res.record,
                           "seconds": res.seconds, "workers": res.workers})
+        if res.scheduler is not None:
+            # Only on a Dask cluster: a local run's report stays as it always was.
+            campaigns[-1]["scheduler"] = res.scheduler
         if res.retried:
             # Only after a fault: an unfaulted report stays as it always was.
             campaigns[-1]["retried_chunks"] = list(res.retried)
@@ -697,11 +704,20 @@ def _analyse(a: HybridAutomaton, plan: Plan, compiled: CompiledAutomaton,
     return results, campaigns
 
 
+def _cluster_session(scheduler: Any, workers: int, a: HybridAutomaton, plan: Plan):
+    """The Dask session the campaigns run in (:class:`verify.cluster.DaskSession`,
+    connected now), or a null context: no scheduler, or no Monte-Carlo check."""
+    if scheduler is None or all(o is None for o in (plan.mlf, plan.zeno,
+                                                    plan.convergence)):
+        return nullcontext()
+    return DaskSession(scheduler, workers, a)
+
+
 def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
                overrides: Mapping[str, float] | None = None, workers: int = 1,
                progress: bool | None = None,
                compiled: CompiledAutomaton | None = None,
-               checkpoint: Checkpoint | None = None) -> Report:
+               checkpoint: Checkpoint | None = None, scheduler: Any = None) -> Report:
     """Run the planned checks and assemble the report.
 
     Parameters
@@ -713,6 +729,9 @@ def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
     progress : progress bar on stderr (None: when stderr is a terminal).
     checkpoint : completed chunks of the campaigns are saved there, and those it has
         are not simulated again (:mod:`verify.checkpoint`).
+    scheduler : a Dask scheduler's address, "local" or a ``distributed.Client``
+        (:func:`verify.cluster.parse_scheduler`): the campaigns run on that cluster
+        (:mod:`verify.cluster`; ``workers`` is then the size of a "local" one).
 
     Raises
     ------
@@ -726,9 +745,12 @@ def run_checks(a: HybridAutomaton, plan: Plan, *, path: str = "",
     compiled = compiled or compile_automaton(a)
     lyap = _Lyapunov(a, LYAPUNOV_IN_BACKGROUND) if plan.lyapunov else None
     try:
-        results, campaigns = _analyse(a, plan, compiled, lyap, path=path,
-                                      overrides=overrides, workers=workers,
-                                      progress=progress, checkpoint=checkpoint)
+        # (after the lyapunov helper is forked: no fork once the client's threads run)
+        with _cluster_session(scheduler, workers, a, plan) as cluster:
+            results, campaigns = _analyse(a, plan, compiled, lyap, path=path,
+                                          overrides=overrides, workers=workers,
+                                          progress=progress, checkpoint=checkpoint,
+                                          cluster=cluster)
     except BaseException:
         # An interrupt or an error: the helper process must not outlive the check.
         if lyap is not None:

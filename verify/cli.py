@@ -2,7 +2,7 @@
 
     verify check FILE [--only ...] [--samples N] [--seed S] [--set NAME=VALUE ...]
                       [--format text|markdown|json] [--workers N] [--quiet] [--out PATH]
-                      [--checkpoint FILE]
+                      [--checkpoint FILE] [--scheduler tcp://HOST:PORT|local]
     verify simulate FILE [--horizon T] [--seed S] [--set ...] [--dt STEP] [--format json|csv]
                       [--out PATH]
     verify plot FILE [--horizon T] [--seed S] [--set ...] [--out PNG|SVG|PDF]
@@ -25,6 +25,7 @@ import argparse
 import csv
 import io
 import json
+import math
 import os
 import signal
 import sys
@@ -36,6 +37,7 @@ from hybrid.limits import MAX_SAMPLES
 from hybrid.scenario import simulate_scenario
 
 from .campaign import CampaignInterrupted, ChunkFailed, stop_on_signals
+from .cluster import ClusterLost
 from .output import check_output_path, write_atomically, write_output
 from .usage import (EXIT_FAIL, EXIT_INTERNAL, EXIT_PASS, EXIT_SIGNAL_BASE, EXIT_UNKNOWN,
                     EXIT_USAGE, MAX_SEED, MAX_WORKERS, InvalidArgument, UsageError,
@@ -101,6 +103,7 @@ examples:
   verify check sims/robot/three_mode.yaml
   verify check FILE --only zeno --samples 50 --format markdown --out report.md
   verify check FILE --samples 20000 --workers 2 --checkpoint run.ckpt   # resumable
+  verify check FILE --samples 1000000 --scheduler tcp://HOST:8786       # Dask cluster
   verify simulate FILE --seed 17 --horizon 40        # replay run 17 of a campaign
   verify plot FILE --seed 17 --out run17.png
 
@@ -163,6 +166,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "FILE as they complete; the same command with the same FILE "
                         "resumes an interrupted run (FILE is kept; a checkpoint of "
                         "another file, options or version is refused)")
+    c.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the Monte-Carlo chunks on the Dask cluster of this "
+                        "scheduler, tcp://HOST:PORT or tls://HOST:PORT (what `dask "
+                        "scheduler` prints), or 'local' for a local Dask cluster of "
+                        "--workers processes; the report is the same and names the "
+                        "scheduler (needs: pip install 'hybrid-verify[dask]')")
 
     s = sub.add_parser("simulate", help="simulate one run and print its trace",
                        description="Simulate one run (the file's initial state, or run "
@@ -223,6 +232,17 @@ def _csv(points) -> str:
     return buf.getvalue()
 
 
+def _finite_or_null(value):
+    """``value`` with every non-finite float replaced by None (valid JSON)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_null(v) for v in value]
+    return value
+
+
 def cmd_simulate(args) -> int:
     check_output_path(args.out)
     from hybrid.samples import sample_trace
@@ -232,8 +252,9 @@ def cmd_simulate(args) -> int:
     except ValueError as exc:
         raise UsageError(f"--dt {args.dt:g}: {str(exc).partition(': ')[2]}") from None
     if args.format == "json":
-        text = json.dumps({**trace.to_dict(), "trajectory": points.to_dict()},
-                          indent=1) + "\n"
+        text = json.dumps(_finite_or_null({**trace.to_dict(),
+                                           "trajectory": points.to_dict()}),
+                          indent=1, allow_nan=False) + "\n"
     else:
         text = _csv(points)
     if args.out is not None:
@@ -268,7 +289,8 @@ def cmd_check(args) -> int:
         report = check(args.file, only=args.only, samples=args.samples, seed=args.seed,
                        workers=args.workers, overrides=_parse_set(args.set),
                        progress=False if args.quiet else None,
-                       checkpoint=getattr(args, "checkpoint", None))
+                       checkpoint=getattr(args, "checkpoint", None),
+                       scheduler=getattr(args, "scheduler", None))
         text = report.render(getattr(args, "format", None) or "text")
         sys.stdout.write(text)
         sys.stdout.flush()
@@ -320,6 +342,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _interrupted(args, exc)
     except ChunkFailed as exc:
         print(f"verify {args.command}: internal error: {exc}", file=sys.stderr)
+        return EXIT_INTERNAL
+    except ClusterLost as exc:
+        print(f"verify {args.command}: {exc}", file=sys.stderr)
         return EXIT_INTERNAL
     except Exception as exc:  # noqa: BLE001 - never a traceback on the command line
         print(f"verify {args.command}: internal error: {type(exc).__name__}: {exc} "

@@ -254,9 +254,15 @@ def exit_code(verdict: str) -> int:
 
 
 def _pool_words(campaign: dict) -> str:
-    """The footer's words on a campaign's workers and the chunks run again after a
-    worker process died (``retried_chunks``, docs/checks.md, Long campaigns)."""
-    words = [f"{campaign['workers']} workers"] if campaign.get("workers", 1) > 1 else []
+    """The footer's words on a campaign's workers (and Dask ``scheduler``) and the
+    chunks run again after a worker process died (``retried_chunks``, docs/checks.md,
+    Long campaigns)."""
+    workers = campaign.get("workers", 1)
+    if campaign.get("scheduler"):
+        words = [f"{workers} worker{'' if workers == 1 else 's'} of the Dask scheduler "
+                 f"{campaign['scheduler']}"]
+    else:
+        words = [f"{workers} workers"] if workers > 1 else []
     retried = campaign.get("retried_chunks") or ()
     if retried:
         words.append(f"{len(retried)} chunk{'' if len(retried) == 1 else 's'} re-run "
