@@ -3,7 +3,7 @@
 Each limit is documented in ``docs/FORMAT.md`` ("Limits"); a file that asks for more
 is refused with a :class:`~hybrid.errors.ModelError` naming the field (exit status 2),
 and a run that needs more ends with a status (never an exception).  The expression
-language's own limits (text length, nesting, exponents) are in :mod:`hybrid.expr`.
+language's own limits (text length, nesting, exponents) are in :mod:`hybrid.expr.limits`.
 """
 from __future__ import annotations
 

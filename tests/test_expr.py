@@ -1,4 +1,4 @@
-"""Tests of the safe expression language (hybrid/expr.py)."""
+"""Tests of the safe expression language (hybrid/expr/)."""
 from __future__ import annotations
 
 import ast
