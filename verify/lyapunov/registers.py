@@ -69,10 +69,27 @@ def register_values(automaton: HybridAutomaton, params: dict) -> RegisterValues:
 
 
 def registers_in(automaton: HybridAutomaton, exprs: Iterable) -> list[str]:
-    """The registers the expressions use (lets expanded), in register order."""
-    used: set = set()
-    for e in exprs:
-        if e is None or isinstance(e, bool):
+    """The registers the expressions use (lets expanded), in register order.
+
+    The walk visits each distinct subexpression once: an expression built of shared
+    parts (a let used twice in the next, 40 deep) is a small graph but a tree of 2**40
+    nodes, which ``free_symbols`` would walk in full.
+    """
+    if not automaton.registers:
+        return []
+    wanted = {symbol(r) for r in automaton.registers}
+    found: set = set()
+    seen: set[int] = set()
+    alive: list = []           # the visited nodes stay alive, so their ids stay theirs
+    stack = [automaton.expand(e) for e in exprs
+             if e is not None and not isinstance(e, bool)]
+    while stack and found != wanted:
+        node = stack.pop()
+        if id(node) in seen:
             continue
-        used |= automaton.expand(e).free_symbols
-    return [r for r in automaton.registers if symbol(r) in used]
+        seen.add(id(node))
+        alive.append(node)
+        if node in wanted:
+            found.add(node)
+        stack.extend(getattr(node, "args", ()))
+    return [r for r in automaton.registers if symbol(r) in found]
