@@ -41,9 +41,9 @@ from . import expr as _expr
 from . import limits as _limits
 from .errors import ExpressionError, HybridError, ModelError, SourceSpan
 from .expr import parse_condition, parse_distribution, parse_expression, parse_guard
-from .model import (NEVER, TIME, Circle, Distribution, Guard, HybridAutomaton, Initial,
-                    Mode, PlotSpec, Scenario, SimulationSettings, Switching, Transition,
-                    resolve_parameters, symbol)
+from .model import (NEVER, SIMULATION_BACKENDS, TIME, Circle, Distribution, Guard,
+                    HybridAutomaton, Initial, Mode, PlotSpec, Scenario, SimulationSettings,
+                    Switching, Transition, resolve_parameters, symbol)
 from .tableaus import METHODS
 
 # --------------------------------------------------------------------------- names
@@ -73,7 +73,7 @@ SCENARIO_KEYS = ("state", "parameters")
 PLOT_KEYS = ("xy", "circles", "groups", "log")
 CIRCLE_KEYS = ("x", "y", "r", "label")
 SIMULATION_KEYS = ("horizon", "rtol", "atol", "event_tol", "max_step", "max_jumps",
-                   "max_jumps_per_instant", "method")
+                   "max_jumps_per_instant", "method", "backend")
 
 
 def _name_problem(name: Any) -> str | None:
@@ -1061,6 +1061,13 @@ class _Builder:
             raise self.error(f"when must be exactly one comparison, but {value!r} uses "
                              "`not`: write the opposite comparison (e.g. `x >= 1` for "
                              "`not x < 1`)", path)
+        if isinstance(tree, ast.Compare) and len(tree.ops) > 1 and any(
+                isinstance(op, (ast.Eq, ast.NotEq)) for op in tree.ops):
+            raise self.error(
+                f"when must be exactly one comparison, but {value!r} chains "
+                f"{len(tree.ops)}; `==` may only be the whole `when` (a surface "
+                "crossed in either direction, e.g. `when: x == 1`) and `!=` is not "
+                "allowed", path)
         if isinstance(tree, ast.Compare) and len(tree.ops) > 1:
             operands = [tree.left, *tree.comparators]
             symbols = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">="}
@@ -1246,6 +1253,15 @@ class _Builder:
                         f"{_suggest(method, METHODS)}; expected one of "
                         f"{', '.join(METHODS)}", "simulation.method")
                 settings[key] = method
+                continue
+            if key == "backend":
+                name = self.string(item, "simulation.backend", "simulation.backend")
+                if name not in SIMULATION_BACKENDS:
+                    raise self.error(
+                        f"simulation.backend={name!r} is not a backend"
+                        f"{_suggest(name, SIMULATION_BACKENDS)}; expected one of "
+                        f"{', '.join(SIMULATION_BACKENDS)}", "simulation.backend")
+                settings[key] = name
                 continue
             settings[key] = self.number(
                 item, f"simulation.{key}", f"simulation.{key}", positive=True,

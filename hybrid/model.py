@@ -13,7 +13,8 @@ from __future__ import annotations
 __all__ = [
     "symbol", "TIME", "Guard", "NEVER", "Switching", "Mode", "Transition",
     "Distribution", "Scenario",
-    "Initial", "Circle", "PlotSpec", "SimulationSettings", "HybridAutomaton",
+    "Initial", "Circle", "PlotSpec", "SimulationSettings", "SIMULATION_BACKENDS",
+    "HybridAutomaton",
 ]
 
 from dataclasses import dataclass, field, replace
@@ -185,6 +186,11 @@ class PlotSpec:
     log: tuple[str, ...] | None = None
 
 
+#: Values of ``simulation.backend``: the compiled kernel when it can run, the numpy
+#: reference, the compiled kernel or an error (:mod:`hybrid.native`).
+SIMULATION_BACKENDS = ("auto", "numpy", "numba")
+
+
 @dataclass(frozen=True)
 class SimulationSettings:
     """Optional ``simulation:`` section (all have defaults; see docs/FORMAT.md).
@@ -203,6 +209,10 @@ class SimulationSettings:
     #: (Dormand-Prince 5(4)) or "dop853" (Dormand-Prince 8(5,3), fewer steps at tight
     #: tolerances).
     method: str = "dopri5"
+    #: Simulation backend, a name of :data:`SIMULATION_BACKENDS`: "auto" (the
+    #: compiled numba kernel when installed and the automaton is supported, else
+    #: numpy), "numpy" (the reference) or "numba" (an error when it cannot run).
+    backend: str = "auto"
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ from __future__ import annotations
 __all__ = ["simulate", "GUARD_BAND", "SWITCHING_SPAWN_KEY", "SWITCHING_BLOCK",
            "switching_generator"]
 
+from dataclasses import replace
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -79,7 +80,8 @@ def simulate(model: HybridAutomaton | CompiledAutomaton, *, n: int | None = None
              initial_registers: np.ndarray | None = None,
              initial_mode: str | None = None, horizon: float | None = None,
              settings: SimulationSettings | None = None, record: str = "dense",
-             seeds: Sequence[int] | None = None) -> BatchResult:
+             seeds: Sequence[int] | None = None,
+             backend: str | None = None) -> BatchResult:
     """Simulate a batch of runs of a hybrid automaton.
 
     Parameters
@@ -108,6 +110,13 @@ def simulate(model: HybridAutomaton | CompiledAutomaton, *, n: int | None = None
         Seeds that produced the runs' scenario draws, kept in the result for replay;
         run i's switching signal (switching transitions) is drawn from
         :func:`switching_generator` of ``seeds[i]``, or of ``i`` without seeds.
+    backend : {"auto", "numpy", "numba"}, optional
+        Default: ``settings.backend`` (the file's ``simulation.backend``, "auto"):
+        the compiled kernel (:mod:`hybrid.native`) when numba is installed, the
+        automaton has no feature it lacks and compiling pays (a batch of
+        ``hybrid.native.AUTO_MIN_RUNS`` runs or more, or a kernel already compiled
+        in this process), else this module.  Both give the same results;
+        ``BatchResult.backend`` says which ran (``backend_note`` why numpy ran).
 
     Returns
     -------
@@ -138,12 +147,18 @@ def simulate(model: HybridAutomaton | CompiledAutomaton, *, n: int | None = None
     else:
         R = np.array(initial_registers, dtype=float).reshape(n, compiled.n_registers).T.copy()
     mode0 = a.mode_index(initial_mode or a.initial.mode)
+    from .native import choose_backend, simulate_native   # numba only when used
+    chosen, note = choose_backend(compiled, settings, backend, n)
+    if chosen == "numba":
+        return simulate_native(compiled, settings, horizon, record, X, R, P,
+                               np.full(n, mode0, dtype=int), seeds)
     run = _Run(compiled, settings, horizon, record, X, R, P,
                np.full(n, mode0, dtype=int), seeds)
     # NaN and overflow are statuses of the run (non_finite), not warnings.
     with np.errstate(all="ignore"):
         run.execute()
-    return run.result(seeds)
+    result = run.result(seeds)
+    return replace(result, backend_note=note) if note else result
 
 
 class _Run:

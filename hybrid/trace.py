@@ -313,6 +313,10 @@ class BatchResult:
     seeds: tuple[int | None, ...] | None = None
     build_tables: Callable[[], BatchTables] | None = field(default=None, repr=False,
                                                            compare=False)
+    #: Which simulation backend produced the batch ("numpy" or "numba"), and why the
+    #: faster one did not run when it was not chosen (empty otherwise).
+    backend: str = "numpy"
+    backend_note: str = ""
 
     def __len__(self) -> int:
         return len(self.status)
