@@ -27,23 +27,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import verify  # noqa: E402
 
 #: The default automaton: one mode, runs of about a millisecond.
-TINY = """\
-name: tiny
-state: [x]
-modes:
-  q:
-    flow: {x: -x}
-    lyapunov: x**2
-initial:
-  mode: q
-  state: {x: 1}
-scenario:
-  state:
-    x: uniform(0.5, 1.5)
-simulation: {horizon: 2}
-checks:
-  mlf: {samples: 100}
-"""
+TINY = (Path(__file__).resolve().parent.parent / "tests" / "data"
+        / "campaign_tiny.yaml").read_text()
 #: Runs of the warm-up campaign on the cluster.
 WARM_UP_RUNS = 2000
 #: Wall-clock fields and what the cluster adds, left out when comparing reports.

@@ -29,23 +29,7 @@ from verify.usage import InvalidArgument
 
 ROOT = Path(__file__).resolve().parent.parent
 #: A one-mode automaton whose runs are cheap (about 0.3 ms with the MLF check).
-TINY = """\
-name: tiny
-state: [x]
-modes:
-  q:
-    flow: {x: -x}
-    lyapunov: x**2
-initial:
-  mode: q
-  state: {x: 1}
-scenario:
-  state:
-    x: uniform(0.5, 1.5)
-simulation: {horizon: 2}
-checks:
-  mlf: {samples: 100}
-"""
+TINY = (ROOT / "tests" / "data" / "campaign_tiny.yaml").read_text()
 #: Runs of the campaigns under fault: 8 chunks of 1000 with 2 workers.
 SAMPLES = 8000
 CHUNK = 1000

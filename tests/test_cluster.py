@@ -33,23 +33,8 @@ from verify import check as check_module
 from verify.report import Report
 
 #: A one-mode automaton whose runs are cheap (the one of test_campaign_faults).
-TINY = """\
-name: tiny
-state: [x]
-modes:
-  q:
-    flow: {x: -x}
-    lyapunov: x**2
-initial:
-  mode: q
-  state: {x: 1}
-scenario:
-  state:
-    x: uniform(0.5, 1.5)
-simulation: {horizon: 2%s}
-checks:
-  mlf: {samples: 100}
-"""
+TINY = (Path(__file__).resolve().parent / "data" / "campaign_tiny.yaml").read_text() \
+    .replace("simulation: {horizon: 2}", "simulation: {horizon: 2%s}")
 #: The numpy backend where the file format has the choice: a compiled kernel would
 #: be compiled again in every fresh worker process (the backends give the same runs).
 BACKEND = ", backend: numpy" if "backend" in {
