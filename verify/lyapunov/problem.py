@@ -84,16 +84,6 @@ class ModeProblem:
                          for v in self.variables])
 
 
-def _mode_expressions(mode, spec, candidate) -> list:
-    """What a mode's proof is about: its flow, its V (the file's, the candidate, or
-    the one in error coordinates) and the error coordinates themselves."""
-    exprs = [*mode.flow, mode.lyapunov, candidate]
-    if spec is not None:
-        exprs += [e for _, e in spec.error] + [e for _, e in spec.inverse]
-        exprs.append(spec.lyapunov)
-    return exprs
-
-
 def exact_parameters(automaton: HybridAutomaton) -> dict[sympy.Symbol, sympy.Expr]:
     """Each parameter's exact value: its expression with earlier parameters resolved
     (``pi/4`` stays pi/4, decimals become the rationals they were written as); the
@@ -226,11 +216,6 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
             # no single value: the default stands in so that the analysis can run,
             # and the verdict can be neither proved nor falsified (below)
             consts[symbol(r)] = _exact(default)
-    register_gap = known.reason(
-        r for r in registers_in(automaton, _mode_expressions(mode, spec, candidate))
-        if r not in box_names)
-    if register_gap:
-        obstacles.append(register_gap)
 
     def prep(e, what="an expression"):
         x = automaton.expand(e)
@@ -343,6 +328,15 @@ def build_problem(automaton: HybridAutomaton, mode_name: str, options: LyapunovO
     deadline = None
     v = _resolve_on_box(v, consts, box, notes)
     rates = {x: _resolve_on_box(r, consts, box, notes) for x, r in rates.items()}
+    # What the proof is about: V and the rates of its variables (in error coordinates
+    # when given).  A register with no single value that is still in them (it did not
+    # cancel, as the obstacle's position does in the distance to it) leaves the proof
+    # about its default only.
+    register_gap = known.reason(
+        r for r in registers_in(automaton, [v, *rates.values()], expand=False)
+        if r not in box_names)
+    if register_gap:
+        obstacles.append(register_gap)
     v_num = _rationalize(v.xreplace(consts))
     if spec is not None or v_num.has(sympy.sin, sympy.cos):
         v_num = _resolve_on_box(_simplify(v_num, thorough=True, deadline=deadline), {},

@@ -68,8 +68,11 @@ def register_values(automaton: HybridAutomaton, params: dict) -> RegisterValues:
     return RegisterValues(values, varying)
 
 
-def registers_in(automaton: HybridAutomaton, exprs: Iterable) -> list[str]:
-    """The registers the expressions use (lets expanded), in register order.
+def registers_in(automaton: HybridAutomaton, exprs: Iterable, *,
+                 expand: bool = True) -> list[str]:
+    """The registers the expressions use (lets expanded unless ``expand`` is False:
+    expressions in a proof's own variables, where an error coordinate may bear a
+    let's name), in register order.
 
     The walk visits each distinct subexpression once: an expression built of shared
     parts (a let used twice in the next, 40 deep) is a small graph but a tree of 2**40
@@ -81,7 +84,7 @@ def registers_in(automaton: HybridAutomaton, exprs: Iterable) -> list[str]:
     found: set = set()
     seen: set[int] = set()
     alive: list = []           # the visited nodes stay alive, so their ids stay theirs
-    stack = [automaton.expand(e) for e in exprs
+    stack = [automaton.expand(e) if expand else e for e in exprs
              if e is not None and not isinstance(e, bool)]
     while stack and found != wanted:
         node = stack.pop()
