@@ -3,7 +3,6 @@ against closed-form crossing times, never on entry, and what the analyzers assum
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -97,10 +96,11 @@ def test_zero_crossings_of_a_cosine_in_both_directions(method):
 
 def test_a_one_sided_guard_fires_only_downward_where_equality_fires_both_ways():
     one_sided = simulate(oscillator(when="x <= c")).trace(0)
-    # x <= 0 holds after the first crossing and the reset leaves it holding: with no
-    # band around x = 0 left, it would fire again at once; it fires on entry once
-    # the band is left -- so compare the crossing instants only
     either = simulate(oscillator()).trace(0)
+    # x <= 0: the downward crossings only, pi/2 and 5 pi/2 (3 pi/2 is upward)
+    np.testing.assert_allclose(one_sided.jump_times, [math.pi / 2, 5 * math.pi / 2],
+                               atol=1e-9)
+    assert all(jp.before[1] < 0 for jp in one_sided.jumps)
     assert either.n_jumps == 3
     assert one_sided.jumps[0].t == pytest.approx(either.jumps[0].t, abs=1e-12)
 
@@ -198,12 +198,9 @@ initial: {mode: a, state: {x: 1}}
 
 
 def test_a_convergence_target_may_not_be_a_surface():
-    from verify.usage import UsageError  # noqa: F401 - the error type of the check
     from hybrid import HybridError
     from verify import check
     text = open("sims/gallery/cruise_control.yaml").read()
-    a = loads(text)
-    assert a  # the file loads; its convergence target is then replaced
     with pytest.raises((HybridError, ValueError)) as err:
         check(replace_target(text, "v == 0"), only="convergence")
     assert "`==` is a surface" in str(err.value)

@@ -143,17 +143,21 @@ def test_grid_times_are_the_decimals_as_written(dt):
 
 
 def test_non_finite_values_are_null_in_the_json(capsys, tmp_path):
-    path = tmp_path / "blowup.yaml"
+    path = tmp_path / "nan_reset.yaml"
     path.write_text("""
-name: blowup
+name: nan-reset
 state: [x]
 modes:
-  a: {flow: {x: x**2}}
+  a: {flow: {x: -1}}
+transitions:
+  - {from: a, to: a, when: x <= 0.5, reset: {x: log(x - 1)}}
 initial: {mode: a, state: {x: 1}}
 simulation: {horizon: 2}
 """)
     code, out, _ = run_cli(capsys, "simulate", str(path), "--dt", "0.25")
     assert code == 0
     data = json.loads(out)          # valid JSON: no bare NaN or Infinity
-    assert data["status"] in ("non_finite", "step_underflow")
-    assert data["final"]["t"] == pytest.approx(1.0, abs=1e-3)   # x = 1/(1 - t)
+    assert data["status"] == "non_finite"
+    assert data["jumps"][0]["t"] == pytest.approx(0.5, abs=1e-9)
+    assert data["jumps"][0]["after"]["x"] is None       # log(-0.5)
+    assert data["trajectory"]["x"][-1] is None

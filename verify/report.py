@@ -515,9 +515,8 @@ class Report:
             d = o.result.to_dict()
             expl = d.get("explanation") or ""
             if isinstance(d.get("counterexample"), dict):
-                expl = (expl + " Counterexample: " + ", ".join(
-                    f"{k} = {v:.6g}" if isinstance(v, (int, float)) else f"{k} = {v}"
-                    for k, v in d["counterexample"].items()) + ".").strip()
+                expl = (expl + " Counterexample: " + _point(d["counterexample"])
+                        + ".").strip()
             if o.met is False:
                 expl = (o.unmet_text() + ". " + expl).strip()
             if not expl and not _replays(d):
@@ -560,9 +559,7 @@ class Report:
             if d.get("check") == "lyapunov":
                 lines += _lyapunov_markdown(d)
             elif isinstance(d.get("counterexample"), dict):
-                lines += ["*Counterexample:* " + ", ".join(
-                    f"{k} = {v:.6g}" if isinstance(v, (int, float)) else f"{k} = {v}"
-                    for k, v in d["counterexample"].items()), ""]
+                lines += ["*Counterexample:* " + _point(d["counterexample"]), ""]
             reps = _replays(d)
             if reps:
                 lines += ["Replay:", "", "```sh"]

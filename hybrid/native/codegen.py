@@ -38,11 +38,9 @@ import sympy
 from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
 
-from ..compile import CompiledAutomaton, _let_rates, _needed, _rate
+from ..compile import CompiledAutomaton, _let_rates, _needed, _py, _rate, _rename
 from ..model import symbol
 
-#: Prefix of the file's names in generated code (file names never start with "__").
-NAME_PREFIX = "v_"
 #: Helpers of :mod:`hybrid.native.scalar` the printer may call (with their callees).
 HELPERS = ("nan_max", "nan_min", "nan_sign", "wrap_angle", "sinc_unnormalised")
 
@@ -177,19 +175,6 @@ def _elementary(name: str):
 
 for _cls, _name in ELEMENTARY.items():
     setattr(ScalarPrinter, f"_print_{_cls}", _elementary(_name))
-
-
-def _py(name: str) -> str:
-    return f"{NAME_PREFIX}{name}"
-
-
-def _rename(exprs: Sequence[sympy.Basic]) -> tuple[list[sympy.Basic], set[str]]:
-    """Expressions with every file name ``n`` replaced by ``v_n``; the names used."""
-    used: set[str] = set()
-    for e in exprs:
-        used |= {s.name for s in e.free_symbols}
-    mapping = {symbol(n): sympy.Symbol(_py(n), real=True) for n in used}
-    return [e.xreplace(mapping) for e in exprs], used
 
 
 def _body(exprs: Sequence[sympy.Basic], defs, state: Sequence[str],
